@@ -1,0 +1,5 @@
+import sys
+
+from motiongen.cli import main
+
+sys.exit(main())

@@ -1,0 +1,144 @@
+"""BVH reading and writing through `bvhio` (a maintained BVH parser/writer on PyPI).
+
+Reading: bvhio parses the hierarchy and keyframes (local offsets + rotations); our batched FK
+turns them into positions. Writing: our IK turns positions into local rotations on a rest pose
+fitted to the clip (`fit_rest_offsets`), and bvhio writes the file (root: 6 channels,
+other joints: 3 rotation channels, ZXY order).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from pyglm import glm
+
+from motiongen.errors import MotionGenError
+from motiongen.skeleton import Skeleton
+from motiongen.skeleton.kinematics import fit_rest_offsets, forward_kinematics, inverse_kinematics
+
+
+def _precheck(path: str | Path) -> None:
+    """Structural checks bvhio does not make: its line reader loops forever at end of file, so a
+    truncated file must be refused before it is handed over."""
+    try:
+        lines = [ln.strip() for ln in Path(path).read_text(errors="strict").splitlines()]
+    except FileNotFoundError:
+        raise MotionGenError(f"{path}: file not found") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise MotionGenError(f"{path}: not a readable BVH text file ({e})") from None
+    lines = [ln for ln in lines if ln]
+    if not lines or lines[0] != "HIERARCHY":
+        raise MotionGenError(f"{path}: malformed BVH: the first line must be HIERARCHY")
+    if "MOTION" not in lines:
+        raise MotionGenError(f"{path}: malformed BVH: no MOTION section")
+    m = lines.index("MOTION")
+    head = " ".join(lines[:m])
+    if head.count("{") != head.count("}"):
+        raise MotionGenError(f"{path}: malformed BVH: unbalanced braces in the hierarchy")
+    if len(lines) < m + 3 or not lines[m + 1].startswith("Frames:") or not lines[m + 2].startswith("Frame Time:"):
+        raise MotionGenError(f"{path}: malformed BVH: MOTION must be followed by 'Frames:' and 'Frame Time:'")
+    try:
+        frames = int(lines[m + 1].split()[1])
+    except (IndexError, ValueError):
+        raise MotionGenError(f"{path}: malformed BVH: bad frame count {lines[m + 1]!r}") from None
+    if len(lines) - (m + 3) < frames:
+        raise MotionGenError(f"{path}: malformed BVH: {frames} frames announced, {len(lines) - (m + 3)} present")
+
+
+def _parse(path: str | Path, keyframes: bool = True):
+    import bvhio
+
+    _precheck(path)
+    try:
+        return bvhio.readAsBvh(str(path), loadKeyFrames=keyframes)
+    except FileNotFoundError:
+        raise MotionGenError(f"{path}: file not found") from None
+    except SyntaxError as e:
+        line = e.args[1][1] if len(e.args) > 1 and isinstance(e.args[1], tuple) else "?"
+        raise MotionGenError(f"{path}: malformed BVH at line {line}: {e.args[0]}") from None
+    except (IndexError, ValueError, UnicodeDecodeError, TypeError) as e:
+        raise MotionGenError(f"{path}: malformed BVH ({type(e).__name__}: {e})") from None
+
+
+def _flatten(root) -> tuple[list, list[int]]:
+    joints, parents = [], []
+
+    def visit(j, parent: int) -> None:
+        joints.append(j)
+        parents.append(parent)
+        me = len(joints) - 1
+        for c in j.Children:
+            visit(c, me)
+
+    visit(root, -1)
+    return joints, parents
+
+
+def read_bvh_hierarchy(path: str | Path) -> tuple[list[str], list[int], np.ndarray]:
+    """Joint names, parents and rest offsets (J, 3) of a BVH file."""
+    bvh = _parse(path, keyframes=False)
+    joints, parents = _flatten(bvh.Root)
+    return [j.Name for j in joints], parents, np.array([list(j.Offset) for j in joints], dtype=np.float64)
+
+
+def read_bvh(path: str | Path) -> tuple[np.ndarray, Skeleton, float]:
+    """Positions (T, J, 3) float32, the file's skeleton and its fps."""
+    bvh = _parse(path)
+    joints, parents = _flatten(bvh.Root)
+    T = bvh.FrameCount
+    if T < 1 or any(len(j.Keyframes) != T for j in joints):
+        raise MotionGenError(f"{path}: malformed BVH (frame count {T} does not match the motion data)")
+    rot = np.empty((T, len(joints), 3, 3))
+    trans = np.empty((T, len(joints), 3))
+    for k, j in enumerate(joints):
+        for t, pose in enumerate(j.Keyframes):
+            rot[t, k] = np.array(glm.mat3_cast(pose.Rotation).to_list()).T  # glm is column-major
+            trans[t, k] = list(pose.Position)
+    # bvhio stores position channels as the joint's local position (offset overridden); a joint
+    # without position channels keeps its offset, so per-frame positions double as offsets.
+    per_frame_offsets = torch.tensor(trans)
+    x = forward_kinematics(per_frame_offsets[:, 0], torch.tensor(rot), per_frame_offsets, parents)
+    if not torch.isfinite(x).all():
+        raise MotionGenError(f"{path}: BVH motion contains NaN or Inf")
+    skel = Skeleton.from_bvh(path)
+    fps = 1.0 / bvh.FrameTime if bvh.FrameTime > 0 else 30.0
+    return x.numpy().astype(np.float32), skel, fps
+
+
+def write_bvh(path: str | Path, positions: np.ndarray, skeleton: Skeleton, fps: float) -> None:
+    """Write one motion (T, J, 3) as BVH: IK on the skeleton's rest directions with the clip's bone lengths."""
+    import bvhio
+    from bvhio.lib.bvh import BvhContainer, BvhJoint
+    from SpatialTransform import Pose
+
+    from motiongen.data.motionfile import atomic_write
+
+    x = np.asarray(positions, dtype=np.float64)
+    if x.ndim != 3 or x.shape[1:] != (skeleton.num_joints, 3):
+        raise MotionGenError(f"{path}: BVH export needs (T, {skeleton.num_joints}, 3), got {x.shape}")
+    skel = skeleton
+    offsets = fit_rest_offsets(torch.tensor(x), skeleton)
+    root_t, local = inverse_kinematics(torch.tensor(x), offsets, skel.parents)
+    root_t, local = root_t.numpy(), local.numpy()
+
+    nodes = []
+    for j, name in enumerate(skel.joint_names):
+        node = BvhJoint(name.replace(" ", "_"), glm.vec3(*offsets[j].tolist()))
+        node.Channels = (["Xposition", "Yposition", "Zposition"] if j == skel.root else []) + [
+            "Zrotation",
+            "Xrotation",
+            "Yrotation",
+        ]
+        quats = [glm.quat_cast(glm.mat3(*local[t, j].T.reshape(-1).tolist())) for t in range(len(x))]
+        pos = root_t if j == skel.root else np.broadcast_to(offsets[j].numpy(), root_t.shape)
+        node.Keyframes = [Pose(glm.vec3(*p.tolist()), q) for p, q in zip(pos, quats)]
+        end = np.asarray(skel.rest_directions[j], float) if j != skel.root else np.array([0.0, 1.0, 0.0])
+        node.EndSite = glm.vec3(*(0.05 * end / max(np.linalg.norm(end), 1e-9) / skel.metres_per_unit).tolist())
+        nodes.append(node)
+    for j, p in enumerate(skel.parents):
+        if p >= 0:
+            nodes[p].Children.append(nodes[j])
+    container = BvhContainer(nodes[skel.root], len(x), 1.0 / fps)
+    atomic_write(path, lambda tmp: bvhio.writeBvh(tmp, container, percision=6))

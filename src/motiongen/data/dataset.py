@@ -1,0 +1,122 @@
+"""The one dataset type every reader returns: clips of joint positions with action labels."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from motiongen.errors import MotionGenError
+from motiongen.skeleton import Skeleton
+
+
+@dataclass
+class MotionDataset:
+    """Variable-length clips of positions, each (T_i, J, 3) float32, with an action index each."""
+
+    clips: list[np.ndarray]
+    actions: np.ndarray  # (N,) int64, index into action_names
+    action_names: list[str]
+    skeleton: Skeleton
+    fps: float
+    names: list[str] = field(default_factory=list)  # clip ids, e.g. file stems
+    source: str = ""
+    skipped: list[tuple[str, str]] = field(default_factory=list)  # (file, reason) of skipped clips
+
+    def __post_init__(self) -> None:
+        self.actions = np.asarray(self.actions, dtype=np.int64)
+        if len(self.clips) != len(self.actions):
+            raise MotionGenError(f"{self.source}: {len(self.clips)} clips but {len(self.actions)} labels")
+        if not self.names:
+            self.names = [str(i) for i in range(len(self.clips))]
+
+    def __len__(self) -> int:
+        return len(self.clips)
+
+    def __getitem__(self, i: int) -> tuple[np.ndarray, int]:
+        return self.clips[i], int(self.actions[i])
+
+    @property
+    def num_classes(self) -> int:
+        return len(self.action_names)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return np.array([len(c) for c in self.clips], dtype=np.int64)
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.lengths.sum())
+
+    def class_counts(self) -> np.ndarray:
+        return np.bincount(self.actions, minlength=self.num_classes)
+
+    def action_index(self, name: str) -> int:
+        """Index of an action by name (case-insensitive, '_' and ' ' alike) or by number."""
+        key = name.strip().lower().replace(" ", "_")
+        for i, n in enumerate(self.action_names):
+            if n.lower().replace(" ", "_") == key:
+                return i
+        if key.isdigit() and int(key) < self.num_classes:
+            return int(key)
+        raise MotionGenError(f"unknown action {name!r}: choose from {', '.join(self.action_names)}")
+
+    def subset(self, index: np.ndarray | list[int]) -> MotionDataset:
+        index = list(index)
+        return MotionDataset(
+            clips=[self.clips[i] for i in index],
+            actions=self.actions[index],
+            action_names=self.action_names,
+            skeleton=self.skeleton,
+            fps=self.fps,
+            names=[self.names[i] for i in index],
+            source=self.source,
+        )
+
+    def summary(self) -> dict:
+        lengths = self.lengths
+        edges = [0, 16, 32, 60, 100, 200, 400, 800, 1600, 10**9]
+        hist = np.histogram(lengths, bins=edges)[0] if len(lengths) else np.zeros(len(edges) - 1, int)
+        return {
+            "source": self.source,
+            "clips": len(self),
+            "frames": self.num_frames,
+            "skeleton": self.skeleton.name,
+            "joints": self.skeleton.num_joints,
+            "fps": self.fps,
+            "classes": {n: int(c) for n, c in zip(self.action_names, self.class_counts())},
+            "length_min": int(lengths.min()) if len(lengths) else 0,
+            "length_max": int(lengths.max()) if len(lengths) else 0,
+            "length_histogram": {
+                (f"{a}-{b - 1}" if b < 10**9 else f">={a}"): int(h) for a, b, h in zip(edges[:-1], edges[1:], hist)
+            },
+            "skipped": len(self.skipped),
+        }
+
+
+def check_motion(x: np.ndarray, num_joints: int, where: str) -> np.ndarray:
+    """Validate one clip (T, J, 3) and return it as float32; `where` names the file in errors."""
+    if not isinstance(x, np.ndarray) or x.dtype == object or not np.issubdtype(x.dtype, np.number):
+        raise MotionGenError(f"{where}: not a numeric array")
+    if x.ndim != 3 or x.shape[2] != 3:
+        raise MotionGenError(f"{where}: expected shape (T, {num_joints}, 3), got {tuple(x.shape)}")
+    if x.shape[1] != num_joints:
+        raise MotionGenError(f"{where}: has {x.shape[1]} joints, the skeleton has {num_joints}")
+    if x.shape[0] == 0:
+        raise MotionGenError(f"{where}: has no frames")
+    if not np.isfinite(x).all():
+        bad = int((~np.isfinite(x)).any(axis=(1, 2)).argmax())
+        raise MotionGenError(f"{where}: contains NaN or Inf (first at frame {bad})")
+    return x.astype(np.float32)
+
+
+def load_npy_clip(path: str | Path, num_joints: int) -> np.ndarray:
+    """Read one (T, J, 3) .npy clip, refusing pickles, truncated files and bad values."""
+    try:
+        x = np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise MotionGenError(f"{path}: file not found") from None
+    except (ValueError, OSError, EOFError) as e:
+        raise MotionGenError(f"{path}: not a readable .npy array ({str(e).splitlines()[0][:120]})") from None
+    return check_motion(x, num_joints, str(path))

@@ -1,0 +1,173 @@
+import numpy as np
+import pytest
+
+from conftest import random_motion
+from motiongen.data import load_dataset, load_motions, save_motions
+from motiongen.data.transforms import NormStats, crop_or_pad, mirror, prepare_clip, root_offset
+from motiongen.errors import MotionGenError
+from motiongen.skeleton import get_skeleton
+
+
+def test_humanact12_reader(humanact12_dir):
+    ds = load_dataset(humanact12_dir)
+    assert len(ds) == 9 and ds.num_classes == 12 and ds.skeleton.name == "smpl24"
+    counts = ds.class_counts()
+    assert counts[0] == 3 and counts[1] == 3 and counts[6] == 3 and counts.sum() == 9
+    assert ds.num_frames == 3 * (30 + 47 + 64)
+    assert ds.clips[0].dtype == np.float32 and ds.fps == 20
+    assert ds.action_index("sit") == 6 and ds.action_index("Turn steering wheel") == 8
+    with pytest.raises(MotionGenError, match="unknown action 'fly'"):
+        ds.action_index("fly")
+
+
+def test_cmu_reader(cmu_dir):
+    ds = load_dataset(cmu_dir)
+    assert ds.skeleton.name == "cmu20" and ds.num_classes == 8 and ds.fps == 12
+    assert list(ds.class_counts()) == [2, 0, 1, 0, 0, 0, 0, 1]
+
+
+def test_cmu_missing_file_and_skip(cmu_dir):
+    (cmu_dir / "01_01.npy").unlink()
+    with pytest.raises(MotionGenError, match=r"pose_clip.csv: line 3: file 01_01.npy is missing"):
+        load_dataset(cmu_dir)
+    ds = load_dataset(cmu_dir, skip_bad=True)
+    assert len(ds) == 3 and len(ds.skipped) == 1
+
+
+def test_motion_folder(tmp_path):
+    d = tmp_path / "mine"
+    d.mkdir()
+    (d / "skeleton.json").write_text('{"name": "cmu20", "fps": 30}')
+    rows = ["file,action"]
+    for i, a in enumerate(["wave", "kick", "wave"]):
+        np.save(d / f"c{i}.npy", random_motion("cmu20", 20, i))
+        rows.append(f"c{i}.npy,{a}")
+    (d / "labels.csv").write_text("\n".join(rows))
+    ds = load_dataset(d)
+    assert ds.action_names == ["kick", "wave"] and list(ds.actions) == [1, 0, 1] and ds.fps == 30
+    # a full custom skeleton file works too
+    get_skeleton("cmu20").save_json(d / "skeleton.json")
+    assert load_dataset(d).skeleton.num_joints == 20
+
+
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        ("truncated", "not a readable .npy array"),
+        ("pickle", "not a readable .npy array"),
+        ("nan", "contains NaN or Inf"),
+        ("joints", "has 20 joints, the skeleton has 24"),
+        ("shape", "expected shape"),
+    ],
+)
+def test_bad_clips_name_the_file(humanact12_dir, bad, match):
+    f = sorted(humanact12_dir.glob("*.npy"))[4]
+    if bad == "truncated":
+        f.write_bytes(f.read_bytes()[:100])
+    elif bad == "pickle":
+        np.save(f, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    elif bad == "nan":
+        x = np.load(f)
+        x[3, 2, 1] = np.nan
+        np.save(f, x)
+    elif bad == "joints":
+        np.save(f, np.zeros((10, 20, 3)))
+    elif bad == "shape":
+        np.save(f, np.zeros((10, 72)))
+    with pytest.raises(MotionGenError, match=match) as e:
+        load_dataset(humanact12_dir)
+    assert f.name in str(e.value) and "\n" not in str(e.value)
+    ds = load_dataset(humanact12_dir, skip_bad=True)
+    assert len(ds) == 8 and len(ds.skipped) == 1 and f.name in ds.skipped[0][0]
+
+
+def test_empty_and_unknown_folders(tmp_path):
+    with pytest.raises(MotionGenError, match="empty"):
+        load_dataset(tmp_path)
+    (tmp_path / "x.txt").write_text("hi")
+    with pytest.raises(MotionGenError, match="not a recognised dataset"):
+        load_dataset(tmp_path)
+    with pytest.raises(MotionGenError, match="no such file"):
+        load_dataset(tmp_path / "missing")
+
+
+def test_crop_pad_root_offset():
+    rng = np.random.default_rng(0)
+    x = np.arange(10 * 2 * 3, dtype=np.float32).reshape(10, 2, 3)
+    w = crop_or_pad(x, 4, rng)
+    assert w.shape == (4, 2, 3) and any(np.array_equal(w, x[s : s + 4]) for s in range(7))
+    p = crop_or_pad(x[:3], 5, rng)
+    assert np.array_equal(p[3], x[2]) and np.array_equal(p[4], x[2])
+    r = root_offset(x)
+    assert np.allclose(r[0, 0], 0) and np.allclose(r[5] - r[0], x[5] - x[0])
+    c = prepare_clip(x, 4, rng, scale=0.5)
+    assert np.allclose(c[0, 0], 0)
+
+
+def test_mirror_is_an_involution_and_swaps_sides():
+    sk = get_skeleton("smpl24")
+    x = random_motion("smpl24", 5, 0)
+    m = mirror(x, sk)
+    assert np.allclose(mirror(m, sk), x)
+    assert np.allclose(m[:, 1, 0], -x[:, 2, 0])  # left hip <- mirrored right hip
+
+
+def test_norm_stats():
+    clips = [random_motion("cmu20", 30, i) for i in range(3)]
+    st = NormStats.fit(clips)
+    z = st.normalize(np.concatenate([root_offset(c) for c in clips]))
+    assert np.allclose(z.mean(0), 0, atol=1e-4) and np.allclose(z.std(0)[1:], 1, atol=1e-3)
+    assert np.allclose(st.denormalize(st.normalize(clips[0])), clips[0], atol=1e-4)
+
+
+def test_motion_file_roundtrip_and_validation(tmp_path):
+    sk = get_skeleton("smpl24")
+    m = np.stack([random_motion("smpl24", 12, i) for i in range(3)])
+    f = tmp_path / "m.npz"
+    save_motions(f, m, [0, 2, 1], ["a", "b", "c"], sk, 20, lengths=[12, 5, 12])
+    mf = load_motions(f)
+    assert np.allclose(mf.motion, m) and list(mf.action) == [0, 2, 1] and mf.skeleton == sk
+    assert list(mf.lengths) == [12, 5, 12] and mf.fps == 20
+    with pytest.raises(MotionGenError, match="expected 20"):
+        load_motions(f, skeleton=get_skeleton("cmu20"))
+    save_motions(f, m, [0, 5, 1], ["a", "b", "c"], sk, 20)
+    with pytest.raises(MotionGenError, match="action index 5 is outside"):
+        load_motions(f)
+    m[1, 3, 2, 0] = np.inf
+    save_motions(f, m, [0, 1, 1], ["a", "b", "c"], sk, 20)
+    with pytest.raises(MotionGenError, match="NaN or Inf"):
+        load_motions(f)
+    f.write_bytes(b"garbage")
+    with pytest.raises(MotionGenError, match="not a readable .npz"):
+        load_motions(f)
+
+
+def test_motion_file_refuses_pickles(tmp_path):
+    f = tmp_path / "evil.npz"
+    np.savez(f, motion=np.array([object()], dtype=object), action=np.zeros(1))
+    with pytest.raises(MotionGenError, match="evil.npz"):
+        load_motions(f)
+
+
+def test_custom_skeleton_travels_in_motion_file(tmp_path):
+    sk = get_skeleton("cmu20")
+    from dataclasses import replace
+
+    custom = replace(sk, name="my_rig")
+    save_motions(tmp_path / "c.npz", np.zeros((1, 4, 20, 3)), [0], ["x"], custom, 30)
+    assert load_motions(tmp_path / "c.npz").skeleton == custom
+
+
+def test_atomic_write_keeps_old_file_on_failure(tmp_path):
+    from motiongen.data.motionfile import atomic_write
+
+    f = tmp_path / "keep.txt"
+    f.write_text("old")
+
+    def boom(tmp):
+        open(tmp, "w").write("half")
+        raise RuntimeError("killed")
+
+    with pytest.raises(RuntimeError):
+        atomic_write(f, boom)
+    assert f.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
