@@ -90,6 +90,76 @@ def cmd_render(args: argparse.Namespace) -> None:
     print(f"wrote {out}")
 
 
+# ---- training ------------------------------------------------------------------------------------
+def cmd_train(args: argparse.Namespace) -> None:
+    from motiongen.training.run import resolve_config, train
+
+    cfg = resolve_config(args.config, args.overrides, args.resume)
+    trainer = train(cfg, resume=args.resume)
+    if trainer.rank == 0:
+        print(f"trained {cfg.model.name} to step {trainer.step}; checkpoint in {cfg.train.out_dir}")
+
+
+# ---- evaluation ----------------------------------------------------------------------------------
+def cmd_evaluator_train(args: argparse.Namespace) -> None:
+    from motiongen.data import detect_format, load_dataset
+    from motiongen.metrics.evaluator import protocol_defaults
+    from motiongen.training.run import resolve_config, train
+
+    ds = load_dataset(_data_path(args.data))
+    length, scale = protocol_defaults(ds.skeleton.name)
+    base = Path(__file__).resolve().parent / "configs" / "evaluator.yaml"
+    overrides = [f"data.path={args.data}", f"data.format={detect_format(args.data)}", f"data.length={length}",
+                 f"data.scale={scale}", f"train.out_dir={args.out}", *args.overrides]  # fmt: skip
+    cfg = resolve_config(str(base), overrides, None)
+    train(cfg, dataset=ds)
+    print(f"evaluator checkpoint in {Path(args.out) / 'checkpoint'}")
+
+
+def _load_eval_data(args: argparse.Namespace):
+    from motiongen.data import load_dataset
+    from motiongen.metrics.evaluator import load_evaluator
+
+    ds = load_dataset(_data_path(args.data))
+    name = args.evaluator or {"smpl24": "humanact12", "cmu20": "cmu"}.get(ds.skeleton.name)
+    if name is None:
+        raise MotionGenError(f"no shipped evaluator for skeleton {ds.skeleton.name}: pass --evaluator")
+    ev = load_evaluator(name, ds.skeleton.num_joints, ds.num_classes, ds.skeleton.name)
+    if ev.action_names is not None and list(ev.action_names) != list(ds.action_names):
+        raise MotionGenError(f"{ev.source}: evaluator classes {ev.action_names} differ from the data's")
+    return ds, ev
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    from motiongen.api import load_pretrained
+    from motiongen.data import load_motions
+    from motiongen.metrics.protocol import FileSource, ModelSource, format_markdown, run_protocol, write_results
+
+    ds, ev = _load_eval_data(args)
+    counts = ds.class_counts()
+    sources = []
+    for f in args.samples or []:
+        mf = load_motions(f, skeleton=ds.skeleton)
+        if mf.action_names != ds.action_names:
+            raise MotionGenError(f"{f}: action names {mf.action_names} differ from the data's {ds.action_names}")
+        src = FileSource(Path(f).stem, mf)
+        src.check(counts, f)
+        sources.append(src)
+    for c in args.checkpoint or []:
+        gen = load_pretrained(c)
+        if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
+            raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
+        sources.append(ModelSource(Path(c).name, lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed)))
+    rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, sources, args.reps, args.seed,
+                        with_mmd=not args.no_mmd, progress=not args.quiet)  # fmt: skip
+    title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
+    print(format_markdown(rows, title))
+    if args.out:
+        info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed}
+        js, md = write_results(rows, args.out, info)
+        print(f"wrote {js} and {md}")
+
+
 # ---- parser --------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from motiongen import __version__
@@ -127,6 +197,31 @@ def build_parser() -> argparse.ArgumentParser:
     rend.add_argument("--fps", type=float, default=None, help="playback rate (default: the file's)")
     rend.set_defaults(func=cmd_render)
 
+    evp = sub.add_parser("evaluator", help="the protocol's action-recognition evaluator")
+    evs = evp.add_subparsers(dest="evaluator_command", required=True)
+    evt = evs.add_parser("train", help="train an evaluator on a dataset's real clips")
+    evt.add_argument("--data", help="dataset folder (default: $MOTIONGEN_DATA)")
+    evt.add_argument("--out", default="runs/evaluator", help="run folder (the checkpoint goes in OUT/checkpoint)")
+    evt.add_argument("overrides", nargs="*", help="section.key=value, e.g. train.steps=500")
+    evt.set_defaults(func=cmd_evaluator_train)
+
+    ev = sub.add_parser("evaluate", help="the protocol's table (FID, accuracy, diversity, multimodality, MMD, physics)")
+    ev.add_argument("--data", help="the real dataset folder (default: $MOTIONGEN_DATA)")
+    ev.add_argument("--samples", nargs="*", help="motion files (.npz) to evaluate")
+    ev.add_argument("--checkpoint", nargs="*", help="models to sample from (folders or shipped names)")
+    ev.add_argument("--evaluator", help="evaluator: humanact12|cmu, a checkpoint folder, or a published legacy file")
+    ev.add_argument("--reps", type=int, default=20, help="replications (PROTOCOL §4: 20)")
+    ev.add_argument("--seed", type=int, default=0, help="replication r uses seed + r")
+    ev.add_argument("--out", help="write OUT.json and OUT.md")
+    ev.add_argument("--no-mmd", action="store_true", help="skip MMD_avg/MMD_seq")
+    ev.add_argument("--quiet", action="store_true", help="no progress bar")
+    ev.set_defaults(func=cmd_evaluate)
+
+    tr = sub.add_parser("train", help="train a model (a2m, evaluator) from a YAML config; works under torchrun")
+    tr.add_argument("--config", help="a YAML config (see configs/)")
+    tr.add_argument("--resume", help="a checkpoint folder of a killed run to continue")
+    tr.add_argument("overrides", nargs="*", help="section.key=value, e.g. train.steps=100 model.decoder=gcn")
+    tr.set_defaults(func=cmd_train)
     return p
 
 

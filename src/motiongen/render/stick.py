@@ -16,20 +16,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from motiongen.errors import MotionGenError  # noqa: E402
-from motiongen.skeleton import Skeleton  # noqa: E402
+from motiongen.skeleton import Skeleton, to_z_up  # noqa: E402
 
 LEFT, RIGHT, CENTRE = "#1f77b4", "#d62728", "#333333"
-
-
-def to_z_up(x: np.ndarray, skeleton: Skeleton) -> np.ndarray:
-    """Rotate data coordinates (..., 3) into a right-handed frame whose z is the skeleton's up."""
-    u = np.asarray(skeleton.up, dtype=np.float64)
-    u = u / np.linalg.norm(u)
-    ref = np.eye(3)[int(np.argmin(np.abs(u)))]
-    h = ref - ref.dot(u) * u
-    h /= np.linalg.norm(h)
-    f = np.cross(u, h)
-    return np.asarray(x, dtype=np.float64) @ np.stack([h, f, u], axis=1)
 
 
 @dataclass

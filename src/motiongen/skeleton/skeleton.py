@@ -270,6 +270,17 @@ CMU20 = Skeleton(
     foot_joints=(14, 15, 18, 19),
 )
 
+def to_z_up(x: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    """Rotate data coordinates (..., 3) into a right-handed frame whose z is the skeleton's up."""
+    u = np.asarray(skeleton.up, dtype=np.float64)
+    u = u / np.linalg.norm(u)
+    ref = np.eye(3)[int(np.argmin(np.abs(u)))]
+    h = ref - ref.dot(u) * u
+    h /= np.linalg.norm(h)
+    f = np.cross(u, h)
+    return np.asarray(x, dtype=np.float64) @ np.stack([h, f, u], axis=1)
+
+
 _REGISTRY: dict[str, Skeleton] = {"smpl24": SMPL24, "cmu20": CMU20}
 
 

@@ -1,0 +1,8 @@
+# Action2Motion on the CMU 8-action set: 100-frame windows, positions divided by 20 (PROTOCOL §1).
+base: a2m_humanact12.yaml
+data:
+  path: ${MOTIONGEN_DATA}/cmu_a2m
+  length: 100
+  scale: 0.05
+train:
+  out_dir: runs/a2m_cmu

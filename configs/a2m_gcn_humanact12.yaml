@@ -1,0 +1,6 @@
+# + GCN decoder (Terauchi & Yanai).
+base: a2m_humanact12.yaml
+model:
+  decoder: gcn
+train:
+  out_dir: runs/a2m_gcn_humanact12

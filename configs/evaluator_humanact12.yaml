@@ -1,0 +1,23 @@
+# The protocol's evaluator (PROTOCOL §1) trained on all HumanAct12 clips: random 60-frame windows,
+# no mirroring. Reproduces src/motiongen/pretrained/evaluator_humanact12.
+data:
+  path: ${MOTIONGEN_DATA}/humanact12
+  length: 60
+  scale: 1.0
+  mirror: false
+model:
+  name: evaluator
+  hidden: 128
+  layers: 2
+  features: 30
+train:
+  steps: 1500
+  batch_size: 128
+  lr: 1.0e-3
+  schedule: cosine
+  warmup_steps: 50
+  grad_clip: 1.0
+  log_every: 50
+  ckpt_every: 500
+  threads: 1
+  out_dir: runs/evaluator_humanact12

@@ -1,0 +1,140 @@
+"""Each metric once, as a pure function of arrays (PROTOCOL §3, §5, §6)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from scipy import linalg
+
+
+def accuracy(logits: np.ndarray, labels: np.ndarray, num_classes: int) -> float:
+    """Confusion-matrix trace over its sum: the fraction of argmax(logits) == label."""
+    conf = np.zeros((num_classes, num_classes))
+    np.add.at(conf, (labels, logits.argmax(-1)), 1)
+    return float(np.trace(conf) / conf.sum())
+
+
+def fid(feats_a: np.ndarray, feats_b: np.ndarray) -> float:
+    """Frechet distance between Gaussians fitted to two feature sets (N, D):
+    |mu_a - mu_b|^2 + Tr(S_a + S_b - 2 sqrtm(S_a S_b))."""
+    mu_a, mu_b = feats_a.mean(0), feats_b.mean(0)
+    s_a, s_b = np.cov(feats_a, rowvar=False), np.cov(feats_b, rowvar=False)
+    return frechet_distance(mu_a, s_a, mu_b, s_b)
+
+
+def frechet_distance(mu_a: np.ndarray, s_a: np.ndarray, mu_b: np.ndarray, s_b: np.ndarray) -> float:
+    covmean = linalg.sqrtm(s_a @ s_b)
+    if not np.isfinite(covmean).all():
+        eps = np.eye(len(s_a)) * 1e-6
+        covmean = linalg.sqrtm((s_a + eps) @ (s_b + eps))
+    covmean = np.real(covmean)
+    diff = mu_a - mu_b
+    return float(diff @ diff + np.trace(s_a) + np.trace(s_b) - 2 * np.trace(covmean))
+
+
+def diversity(feats: np.ndarray, rng: np.random.Generator, pairs: int = 200) -> float:
+    """Mean feature distance of `pairs` index pairs drawn uniformly with replacement."""
+    i = rng.integers(0, len(feats), pairs)
+    j = rng.integers(0, len(feats), pairs)
+    return float(np.linalg.norm(feats[i] - feats[j], axis=1).mean())
+
+
+def multimodality(
+    feats: np.ndarray, labels: np.ndarray, num_classes: int, rng: np.random.Generator, pairs: int = 20
+) -> float:
+    """Mean feature distance of `pairs` same-class pairs per class (PROTOCOL §3).
+
+    The first index is drawn uniformly from the whole set and kept while its class still needs
+    pairs; the second is drawn uniformly among motions of the same class.
+    """
+    by_class = [np.flatnonzero(labels == c) for c in range(num_classes)]
+    need = np.full(num_classes, pairs)
+    need[[len(ix) == 0 for ix in by_class]] = 0  # classes absent from the set contribute nothing
+    dists = []
+    while need.sum() > 0:
+        i = int(rng.integers(0, len(feats)))
+        c = labels[i]
+        if need[c] == 0:
+            continue
+        j = by_class[c][rng.integers(0, len(by_class[c]))]
+        dists.append(np.linalg.norm(feats[i] - feats[j]))
+        need[c] -= 1
+    return float(np.mean(dists))
+
+
+MMD_BANDWIDTHS = tuple(10.0**k for k in range(-4, 10))  # PROTOCOL §5: 14 values
+
+
+def mmd(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, ...] = MMD_BANDWIDTHS) -> np.ndarray:
+    """Unbiased MMD for a batch of set pairs: x, y (..., m, D) -> (..., len(bandwidths)).
+
+    MMD^2 = sum_{i != j} [k(x_i,x_j) + k(y_i,y_j) - 2 k(x_i,y_j)] / (m (m - 1)), k = exp(-|x-y|^2/b).
+    """
+    x = torch.as_tensor(x, dtype=torch.float64)
+    y = torch.as_tensor(y, dtype=torch.float64)
+    m = x.shape[-2]
+    d_xx, d_yy, d_xy = torch.cdist(x, x).square(), torch.cdist(y, y).square(), torch.cdist(x, y).square()
+    off = ~torch.eye(m, dtype=torch.bool)
+    out = []
+    for b in bandwidths:
+        k = torch.exp(-d_xx / b) + torch.exp(-d_yy / b) - 2 * torch.exp(-d_xy / b)
+        out.append((k * off).sum((-1, -2)) / (m * (m - 1)))
+    return torch.stack(out, -1).clamp_min(0).sqrt().numpy()
+
+
+def mmd_per_class(
+    real: np.ndarray, gen: np.ndarray, real_labels: np.ndarray, gen_labels: np.ndarray, num_classes: int
+) -> tuple[float, float]:
+    """(MMD_avg, MMD_seq) of PROTOCOL §5 for motions (N, T, J, 3) grouped by class: per class the
+    largest over the bandwidth sweep, then the mean over classes. Per class both sets are cut to
+    the smaller size."""
+    avg, seq = [], []
+    for c in range(num_classes):
+        xr, xg = real[real_labels == c], gen[gen_labels == c]
+        m = min(len(xr), len(xg))
+        if m < 2:
+            continue
+        xr, xg = xr[:m].reshape(m, xr.shape[1], -1), xg[:m].reshape(m, xg.shape[1], -1)
+        per_frame = mmd(xr.transpose(1, 0, 2), xg.transpose(1, 0, 2))  # (T, bandwidths)
+        avg.append(per_frame.mean(0).max())
+        seq.append(mmd(xr.reshape(m, -1), xg.reshape(m, -1)).max())
+    return float(np.mean(avg)), float(np.mean(seq))
+
+
+# ---- physical plausibility (PROTOCOL §6), positions in metres with z up ---------------------------
+
+
+def bone_length_std(motion: np.ndarray, parents: list[int] | tuple[int, ...]) -> float:
+    """Per bone, the std of its length over each motion, averaged over bones and motions. (N, T, J, 3)."""
+    child = [j for j, p in enumerate(parents) if p >= 0]
+    par = [parents[j] for j in child]
+    lengths = np.linalg.norm(motion[:, :, child] - motion[:, :, par], axis=-1)  # (N, T, B)
+    return float(lengths.std(axis=1).mean())
+
+
+def jitter(motion: np.ndarray, fps: float) -> float:
+    """Mean norm of the third finite difference of positions (m/s^3). (N, T, J, 3)."""
+    if motion.shape[1] < 4:
+        return 0.0
+    d3 = np.diff(motion, n=3, axis=1) * fps**3
+    return float(np.linalg.norm(d3, axis=-1).mean())
+
+
+def foot_skating(motion: np.ndarray, feet: list[int] | tuple[int, ...], fps: float, contact: float = 0.05) -> float:
+    """Mean horizontal speed (m/s) of foot joints over the frames where they are within `contact`
+    metres of the ground (each motion's lowest point). (N, T, J, 3), z up."""
+    if not feet or motion.shape[1] < 2:
+        return 0.0
+    f = motion[:, :, list(feet)]  # (N, T, F, 3)
+    ground = motion[..., 2].min(axis=(1, 2))[:, None, None]
+    height = f[:, :-1, :, 2] - ground
+    speed = np.linalg.norm(np.diff(f[..., :2], axis=1), axis=-1) * fps
+    mask = height < contact
+    return float((speed * mask).sum() / max(mask.sum(), 1))
+
+
+def ground_penetration(motion: np.ndarray) -> float:
+    """Mean depth (m) of the lowest joint below the ground, per frame; the ground of each motion is
+    its first frame's lowest joint (motions carry no floor of their own). (N, T, J, 3), z up."""
+    ground = motion[:, 0, :, 2].min(-1)[:, None]
+    return float(np.clip(ground - motion[..., 2].min(-1), 0, None).mean())

@@ -1,0 +1,189 @@
+"""The evaluation protocol (PROTOCOL §2-§4): replications, the Real data row, the table.
+
+A "generated set" is anything that can give, for one replication, motions per class: a fixed
+samples file (`FileSource`) or a model sampled afresh each replication (`ModelSource`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Protocol
+
+import numpy as np
+
+from motiongen.data.motionfile import MotionFile, atomic_write
+from motiongen.data.transforms import prepare_batch
+from motiongen.errors import MotionGenError
+from motiongen.metrics import core
+from motiongen.metrics.evaluator import LoadedEvaluator
+from motiongen.skeleton import Skeleton, to_z_up
+
+COLUMNS = [
+    ("fid", "FID ↓"),
+    ("accuracy", "Accuracy ↑"),
+    ("diversity", "Diversity →"),
+    ("multimodality", "Multimodality →"),
+    ("mmd_avg", "MMD_avg ↓"),
+    ("mmd_seq", "MMD_seq ↓"),
+    ("bone_std_cm", "Bone std (cm) ↓"),
+    ("foot_skate", "Foot skate (m/s) ↓"),
+    ("jitter", "Jitter (m/s³) ↓"),
+    ("penetration_cm", "Penetration (cm) ↓"),
+]
+
+
+class Source(Protocol):
+    name: str
+
+    def draw(self, counts: np.ndarray, length: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """Motions (N, >=1, J, 3) in dataset units and their labels (N,): counts[c] of class c."""
+        ...
+
+
+@dataclass
+class FileSource:
+    """A samples file: per replication, each class's motions are drawn from the file's motions of
+    that class (without replacement while enough, then with), cropped/padded like real clips."""
+
+    name: str
+    mf: MotionFile
+
+    def check(self, counts: np.ndarray, where: str) -> None:
+        have = np.bincount(self.mf.action, minlength=len(counts))
+        short = [self.mf.action_names[c] for c in range(len(counts)) if counts[c] > 0 and have[c] < 2]
+        if short:
+            raise MotionGenError(f"{where}: fewer than 2 motions of class(es) {', '.join(short)} (multimodality needs pairs)")
+
+    def draw(self, counts, length, rng):
+        motions, labels = [], []
+        for c, n in enumerate(counts):
+            idx = np.flatnonzero(self.mf.action == c)
+            pick = rng.choice(idx, n, replace=n > len(idx))
+            motions += [self.mf.motion[i, : self.mf.lengths[i]] for i in pick]
+            labels += [c] * n
+        return motions, np.array(labels)
+
+
+@dataclass
+class ModelSource:
+    """A model sampled afresh each replication with a seed drawn from the replication's rng."""
+
+    name: str
+    sample: Callable[[np.ndarray, int, int], np.ndarray]  # (labels, length, seed) -> (N, L, J, 3)
+
+    def draw(self, counts, length, rng):
+        labels = np.repeat(np.arange(len(counts)), counts)
+        seed = int(rng.integers(0, 2**31 - 1))
+        return list(self.sample(labels, length, seed)), labels
+
+
+@dataclass
+class RowResult:
+    name: str
+    values: dict[str, list[float]] = field(default_factory=dict)
+
+    def add(self, metrics: dict[str, float]) -> None:
+        for k, v in metrics.items():
+            self.values.setdefault(k, []).append(v)
+
+    def summary(self) -> dict[str, tuple[float, float]]:
+        """mean and the 95% interval 1.96 std / sqrt(reps) of each metric (PROTOCOL §4)."""
+        out = {}
+        for k, v in self.values.items():
+            a = np.asarray(v, dtype=np.float64)
+            out[k] = (float(a.mean()), float(1.96 * a.std() / np.sqrt(len(a))))
+        return out
+
+
+def physical_measures(motion: np.ndarray, skeleton: Skeleton, scale: float, fps: float) -> dict[str, float]:
+    """PROTOCOL §6 on prepared motions (N, L, J, 3) in evaluator units: converted to metres, z up."""
+    x = to_z_up(motion / scale * skeleton.metres_per_unit, skeleton)
+    return {
+        "bone_std_cm": 100 * core.bone_length_std(x, skeleton.parents),
+        "foot_skate": core.foot_skating(x, skeleton.foot_joints, fps),
+        "jitter": core.jitter(x, fps),
+        "penetration_cm": 100 * core.ground_penetration(x),
+    }
+
+
+def _set_metrics(
+    feats: np.ndarray, logits: np.ndarray, labels: np.ndarray, motion: np.ndarray,
+    real_feats: np.ndarray, real_motion: np.ndarray, real_labels: np.ndarray,
+    C: int, rng: np.random.Generator, with_mmd: bool,
+) -> dict[str, float]:  # fmt: skip
+    out = {
+        "fid": core.fid(real_feats, feats),
+        "accuracy": core.accuracy(logits, labels, C),
+        "diversity": core.diversity(feats, rng),
+        "multimodality": core.multimodality(feats, labels, C, rng),
+    }
+    if with_mmd:
+        out["mmd_avg"], out["mmd_seq"] = core.mmd_per_class(real_motion, motion, real_labels, labels, C)
+    return out
+
+
+def run_protocol(
+    clips: list[np.ndarray],
+    labels: np.ndarray,
+    num_classes: int,
+    skeleton: Skeleton,
+    fps: float,
+    evaluator: LoadedEvaluator,
+    sources: list[Source],
+    reps: int = 20,
+    seed: int = 0,
+    with_mmd: bool = True,
+    progress: bool = True,
+) -> list[RowResult]:
+    """All rows (Real data first, then each source) over `reps` replications seeded seed..seed+reps-1."""
+    from tqdm.auto import tqdm
+
+    counts = np.bincount(labels, minlength=num_classes)
+    L, scale, root = evaluator.length, evaluator.scale, skeleton.root
+    rows = [RowResult("Real data")] + [RowResult(s.name) for s in sources]
+    bar = tqdm(total=reps * (1 + len(sources)), desc="evaluate", disable=not progress, dynamic_ncols=True)
+    for r in range(reps):
+        rng = np.random.default_rng(seed + r)
+        real = prepare_batch(clips, L, rng, scale, root)
+        real_feats, _ = evaluator.net.embed(real)
+        gt = prepare_batch(clips, L, rng, scale, root)  # the second, independently windowed pass
+        gt_feats, gt_logits = evaluator.net.embed(gt)
+        metrics = _set_metrics(gt_feats, gt_logits, labels, gt, real_feats, real, labels, num_classes, rng, with_mmd)
+        rows[0].add({**metrics, **physical_measures(gt, skeleton, scale, fps)})
+        bar.update(1)
+        for src, row in zip(sources, rows[1:]):
+            motions, gen_labels = src.draw(counts, L, rng)
+            gen = prepare_batch(motions, L, rng, scale, root)
+            if not np.isfinite(gen).all():
+                raise MotionGenError(f"{src.name}: generated motions contain NaN or Inf")
+            feats, logits = evaluator.net.embed(gen)
+            metrics = _set_metrics(feats, logits, gen_labels, gen, real_feats, real, labels, num_classes, rng, with_mmd)
+            row.add({**metrics, **physical_measures(gen, skeleton, scale, fps)})
+            bar.update(1)
+    bar.close()
+    return rows
+
+
+def format_markdown(rows: list[RowResult], title: str = "") -> str:
+    present = [(k, h) for k, h in COLUMNS if k in rows[0].values]
+    lines = [f"### {title}", ""] if title else []
+    lines.append("| Method | " + " | ".join(h for _, h in present) + " |")
+    lines.append("|---|" + "---|" * len(present))
+    for row in rows:
+        s = row.summary()
+        lines.append(f"| {row.name} | " + " | ".join(f"{s[k][0]:.3f} ± {s[k][1]:.3f}" for k, _ in present) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_results(rows: list[RowResult], out_prefix: str | Path, info: dict) -> tuple[Path, Path]:
+    out_prefix = Path(out_prefix)
+    data = {
+        **info,
+        "rows": [{"name": r.name, "summary": r.summary(), "replications": r.values} for r in rows],
+    }
+    js, md = out_prefix.with_suffix(".json"), out_prefix.with_suffix(".md")
+    atomic_write(js, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=1)))
+    atomic_write(md, lambda tmp: Path(tmp).write_text(format_markdown(rows, info.get("title", ""))))
+    return js, md

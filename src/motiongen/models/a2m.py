@@ -1,0 +1,237 @@
+"""Action2Motion (Guo et al., ACM MM 2020) and its extension (Terauchi & Yanai) in one model.
+
+A conditional temporal VAE over root-offset joint positions, generated frame by frame:
+
+    condition c_t = [one-hot action, t / T (time counter)]
+    posterior  q(z_t | x_t, c_t)        GRU over [x_t, c_t]          (1 layer)
+    prior      p(z_t | x_{t-1}, c_t)    GRU over [x_{t-1}, c_t]      (1 layer)
+    decoder    x_t = D(x_{t-1}, z_t, c_t)  GRU (2 layers) -> FC -> pose (or -> GCN -> per-joint head)
+    loss       sum_t |x_t - D(...)|^2 + lambda_kl * KL(q_t || p_t)      ("prior loss", per frame)
+
+Extension options:
+- `initial_pose_generator`: an initial-frame encoder q(z_0 | x_1, a) and an initial-condition
+  decoder g(z_0, a) that gives the decoder's previous-pose input for frame 1 (instead of zeros);
+  trained with |g(z_0, a) - x_1|^2 + KL(q(z_0) || N(0, I)); at generation z_0 ~ N(0, I).
+- `decoder: gcn`: the decoder's FC output becomes per-joint node features, then 3 graph
+  convolutions over the skeleton (normalised adjacency with self-loops), then a linear head with
+  separate weights for each joint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import torch
+from torch import nn
+
+from motiongen.skeleton import Skeleton
+
+
+@dataclass
+class A2MConfig:
+    name: str = "a2m"
+    hidden: int = 128
+    latent: int = 30
+    prior_layers: int = 1
+    posterior_layers: int = 1
+    decoder_layers: int = 2
+    kl_weight: float = 1e-4  # published position-based setting (1e-3 for its Lie-algebra variant)
+    own_prediction_ratio: float = 0.6  # share of iterations that feed the decoder its own output
+    time_counter: bool = True
+    initial_pose_generator: bool = False
+    initial_kl_weight: float = 1e-4
+    decoder: Literal["fc", "gcn"] = "fc"
+    gcn_features: int = 32
+
+
+class GaussianGRU(nn.Module):
+    """Linear embedding -> GRU -> (mu, logvar) of a diagonal Gaussian, for a whole sequence or one step."""
+
+    def __init__(self, input_size: int, hidden: int, latent: int, layers: int):
+        super().__init__()
+        self.embed = nn.Linear(input_size, hidden)
+        self.gru = nn.GRU(hidden, hidden, layers, batch_first=True)
+        self.mu = nn.Linear(hidden, latent)
+        self.logvar = nn.Linear(hidden, latent)
+
+    def forward(self, x: torch.Tensor, h: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """x (B, T, in) -> mu, logvar (B, T, Z) and the hidden state (layers, B, H)."""
+        y, h = self.gru(self.embed(x), h)
+        return self.mu(y), self.logvar(y), h
+
+
+class GraphConv(nn.Module):
+    """X' = A_hat X W + b with A_hat = D^-1/2 (A + I) D^-1/2 (Kipf & Welling)."""
+
+    def __init__(self, adjacency: np.ndarray, in_features: int, out_features: int):
+        super().__init__()
+        a = adjacency + np.eye(len(adjacency))
+        d = 1.0 / np.sqrt(a.sum(1))
+        self.register_buffer("a_hat", torch.tensor(d[:, None] * a * d[None, :], dtype=torch.float32))
+        self.linear = nn.Linear(in_features, out_features)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, J, F)
+        return self.a_hat @ self.linear(x)
+
+
+class GCNHead(nn.Module):
+    """hidden -> per-joint node features -> 3 graph convolutions -> per-joint linear head -> (B, J*3)."""
+
+    def __init__(self, hidden: int, adjacency: np.ndarray, features: int, layers: int = 3):
+        super().__init__()
+        J = len(adjacency)
+        self.J, self.F = J, features
+        self.embed = nn.Linear(hidden, J * features)
+        self.convs = nn.ModuleList(GraphConv(adjacency, features, features) for _ in range(layers))
+        self.head_weight = nn.Parameter(torch.randn(J, features, 3) / np.sqrt(features))
+        self.head_bias = nn.Parameter(torch.zeros(J, 3))
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:  # (..., H) -> (..., J*3)
+        x = self.embed(h).unflatten(-1, (self.J, self.F))  # (..., J, F)
+        for conv in self.convs:
+            x = torch.nn.functional.leaky_relu(conv(x), 0.2) + x
+        out = torch.einsum("...jf,jfc->...jc", x, self.head_weight) + self.head_bias
+        return out.flatten(-2)
+
+
+class Decoder(nn.Module):
+    """Linear embedding -> GRU -> FC to the pose, or the GCN head."""
+
+    def __init__(self, input_size: int, hidden: int, layers: int, pose_dim: int, head: nn.Module | None):
+        super().__init__()
+        self.embed = nn.Linear(input_size, hidden)
+        self.gru = nn.GRU(hidden, hidden, layers, batch_first=True)
+        self.out = head if head is not None else nn.Linear(hidden, pose_dim)
+
+    def forward(self, x: torch.Tensor, h: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """x (B, T, in) -> poses (B, T, D) and the hidden state."""
+        y, h = self.gru(self.embed(x), h)
+        return self.out(y), h
+
+
+def _mlp(i: int, h: int, o: int) -> nn.Sequential:
+    return nn.Sequential(nn.Linear(i, h), nn.LeakyReLU(0.2), nn.Linear(h, h), nn.LeakyReLU(0.2), nn.Linear(h, o))
+
+
+def gaussian_kl(mu: torch.Tensor, logvar: torch.Tensor, mu_p: torch.Tensor, logvar_p: torch.Tensor) -> torch.Tensor:
+    """KL(N(mu, e^logvar) || N(mu_p, e^logvar_p)), summed over the last dim -> (B,)."""
+    return 0.5 * (logvar_p - logvar + (logvar.exp() + (mu - mu_p) ** 2) / logvar_p.exp() - 1).sum(-1)
+
+
+class ActionToMotion(nn.Module):
+    def __init__(self, cfg: A2MConfig, num_joints: int, num_classes: int, skeleton: Skeleton):
+        super().__init__()
+        self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
+        D, C, H, Z = num_joints * 3, num_classes + int(cfg.time_counter), cfg.hidden, cfg.latent
+        self.pose_dim, self.cond_dim = D, C
+        self.posterior = GaussianGRU(D + C, H, Z, cfg.posterior_layers)
+        self.prior = GaussianGRU(D + C, H, Z, cfg.prior_layers)
+        head = GCNHead(H, skeleton.adjacency(), cfg.gcn_features) if cfg.decoder == "gcn" else None
+        self.decoder = Decoder(D + C + Z, H, cfg.decoder_layers, D, head)
+        if cfg.initial_pose_generator:
+            self.init_encoder = _mlp(D + num_classes, H, 2 * Z)
+            self.init_decoder = _mlp(Z + num_classes, H, D)
+
+    # ---- helpers -------------------------------------------------------------------------------
+    def _conditions(self, action_vec: torch.Tensor, T: int) -> torch.Tensor:
+        """(B, C) action vectors -> (B, T, C') per-frame conditions, with the time counter t / T."""
+        c = action_vec[:, None].expand(-1, T, -1)
+        if not self.config.time_counter:
+            return c
+        t = torch.arange(T, device=c.device, dtype=c.dtype) / T
+        return torch.cat([c, t[None, :, None].expand(len(c), -1, -1)], -1)
+
+    def _one_hot(self, action: torch.Tensor) -> torch.Tensor:
+        return nn.functional.one_hot(action, self.num_classes).float()
+
+    def _initial_prev(self, a: torch.Tensor, x0: torch.Tensor | None, eps0: torch.Tensor | None):
+        """The decoder's previous-pose input for frame 1: zeros, or the initial-pose generator's output."""
+        if not self.config.initial_pose_generator:
+            return a.new_zeros(len(a), self.pose_dim), {}
+        if x0 is None:  # generation: z_0 ~ N(0, I)
+            return self.init_decoder(torch.cat([eps0, a], -1)), {}
+        mu0, logvar0 = self.init_encoder(torch.cat([x0, a], -1)).chunk(2, -1)
+        z0 = mu0 + torch.randn_like(mu0) * (0.5 * logvar0).exp()
+        prev = self.init_decoder(torch.cat([z0, a], -1))
+        kl0 = gaussian_kl(mu0, logvar0, torch.zeros_like(mu0), torch.zeros_like(logvar0)).mean()
+        return prev, {"init_recon": ((prev - x0) ** 2).mean(), "init_kl": self.config.initial_kl_weight * kl0}
+
+    # ---- training ------------------------------------------------------------------------------
+    def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Loss terms for a batch: motion (B, T, J, 3) root-offset, action (B,).
+
+        The posterior sees only real frames, so it runs over the whole sequence at once; so do the
+        prior and decoder when they are fed real previous poses. When fed their own predictions
+        they go frame by frame.
+        """
+        cfg = self.config
+        x = batch["motion"].flatten(2)  # (B, T, D)
+        B, T, _ = x.shape
+        a = self._one_hot(batch["action"])
+        c = self._conditions(a, T)
+        own = bool(torch.rand(()) < cfg.own_prediction_ratio)  # one choice per iteration, as published
+        prev0, terms = self._initial_prev(a, x[:, 0], None)
+        mu, logvar, _ = self.posterior(torch.cat([x, c], -1))
+        z = mu + torch.randn_like(mu) * (0.5 * logvar).exp()  # (B, T, Z)
+        if not own:
+            prev = torch.cat([prev0[:, None], x[:, :-1]], 1)
+            mu_p, logvar_p, _ = self.prior(torch.cat([prev, c], -1))
+            pred, _ = self.decoder(torch.cat([prev, c, z], -1))
+        else:
+            prev, hp, hd, preds, mus, logvars = prev0[:, None], None, None, [], [], []
+            for t in range(T):
+                m, lv, hp = self.prior(torch.cat([prev, c[:, t : t + 1]], -1), hp)
+                prev, hd = self.decoder(torch.cat([prev, c[:, t : t + 1], z[:, t : t + 1]], -1), hd)
+                preds.append(prev)
+                mus.append(m)
+                logvars.append(lv)
+            pred, mu_p, logvar_p = torch.cat(preds, 1), torch.cat(mus, 1), torch.cat(logvars, 1)
+        kl = gaussian_kl(mu, logvar, mu_p, logvar_p).mean()  # per frame, summed over z, mean over B, T
+        terms["recon"] = ((pred - x) ** 2).mean()
+        terms["kl"] = cfg.kl_weight * kl
+        terms["_kl_raw"] = kl.detach()
+        return terms
+
+    # ---- generation ----------------------------------------------------------------------------
+    def make_noise(self, batch: int, length: int, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
+        """All the randomness of `sample`: per-frame prior noise and the initial-pose noise."""
+        Z = self.config.latent
+        return {
+            "eps": torch.randn(batch, length, Z, generator=generator),
+            "eps0": torch.randn(batch, Z, generator=generator),
+        }
+
+    @torch.no_grad()
+    def sample(
+        self,
+        action: torch.Tensor,
+        length: int = 60,
+        generator: torch.Generator | None = None,
+        noise: dict[str, torch.Tensor] | None = None,
+        action_weights: torch.Tensor | None = None,
+        initial_pose: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """Motions (B, T, J, 3) for actions (B,), frame by frame from the prior.
+
+        `noise` (from make_noise) fixes the randomness; `action_weights` (B, C) replaces the one-hot
+        action (interpolation across classes); `initial_pose` (B, J, 3), root-offset, is frame 1.
+        """
+        self.eval()
+        B = len(action)
+        dev = next(self.parameters()).device
+        noise = noise or self.make_noise(B, length, generator)
+        eps, eps0 = noise["eps"].to(dev), noise["eps0"].to(dev)
+        a = action_weights.to(dev).float() if action_weights is not None else self._one_hot(action.to(dev))
+        c = self._conditions(a, length)
+        prev, _ = self._initial_prev(a, None, eps0)
+        prev, hp, hd, frames = prev[:, None], None, None, []
+        for t in range(length):
+            mu_p, logvar_p, hp = self.prior(torch.cat([prev, c[:, t : t + 1]], -1), hp)
+            z = mu_p + eps[:, t : t + 1] * (0.5 * logvar_p).exp()
+            prev, hd = self.decoder(torch.cat([prev, c[:, t : t + 1], z], -1), hd)
+            if t == 0 and initial_pose is not None:
+                prev = initial_pose.to(dev).float().reshape(B, 1, self.pose_dim)
+            frames.append(prev)
+        return torch.cat(frames, 1).view(B, length, self.num_joints, 3)

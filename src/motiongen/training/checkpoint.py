@@ -1,0 +1,103 @@
+"""Checkpoint directories: config.json + model.safetensors (+ trainer_state.pt to resume).
+
+A training run's folder holds `checkpoint/` (replaced whole at each save) beside its logs.
+
+config.json carries everything needed to rebuild the model: the resolved run config, the data
+facts the model was sized from (joints, classes, skeleton, label names, fps, scale, length) and
+the package version. The directory is written under a temporary name and renamed into place.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
+
+from motiongen.errors import MotionGenError
+
+PRETRAINED = Path(__file__).resolve().parent.parent / "pretrained"
+
+
+def save_checkpoint(
+    path: str | Path, model: torch.nn.Module, meta: dict[str, Any], trainer_state: dict[str, Any] | None = None
+) -> Path:
+    from motiongen import __version__
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.tmp-"))
+    try:
+        (tmp / "config.json").write_text(json.dumps({**meta, "version": __version__}, indent=1))
+        state = {k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}
+        save_file(state, str(tmp / "model.safetensors"))
+        if trainer_state is not None:
+            torch.save(trainer_state, tmp / "trainer_state.pt")
+        old = path.with_name(f".{path.name}.old")
+        if path.exists():
+            if old.exists():
+                shutil.rmtree(old)
+            os.replace(path, old)
+        os.replace(tmp, path)
+        if old.exists():
+            shutil.rmtree(old)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+    return path
+
+
+def resolve_checkpoint(name_or_path: str | Path) -> Path:
+    """A checkpoint folder, or the name of a shipped one (e.g. 'humanact12')."""
+    p = Path(name_or_path)
+    if (p / "config.json").exists():
+        return p
+    if (p / "checkpoint" / "config.json").exists():  # a training run's folder
+        return p / "checkpoint"
+    if (PRETRAINED / str(name_or_path) / "config.json").exists():
+        return PRETRAINED / str(name_or_path)
+    shipped = sorted(d.name for d in PRETRAINED.iterdir() if (d / "config.json").exists()) if PRETRAINED.exists() else []
+    raise MotionGenError(f"{name_or_path}: no checkpoint there (a folder with config.json, or one of {shipped})")
+
+
+def read_meta(path: str | Path) -> dict:
+    p = resolve_checkpoint(path)
+    try:
+        return json.loads((p / "config.json").read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise MotionGenError(f"{p / 'config.json'}: unreadable ({e})") from None
+
+
+def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, dict]:
+    """Rebuild the model from config.json and load its weights strictly."""
+    from motiongen.training.registry import build_model_from_meta
+
+    p = resolve_checkpoint(path)
+    meta = read_meta(p)
+    model = build_model_from_meta(meta, str(p))
+    try:
+        state = load_file(str(p / "model.safetensors"))
+    except (FileNotFoundError, SafetensorError, OSError) as e:
+        raise MotionGenError(f"{p / 'model.safetensors'}: unreadable weights ({e})") from None
+    try:
+        model.load_state_dict(state, strict=True)
+    except RuntimeError as e:
+        first = str(e).splitlines()[1].strip() if len(str(e).splitlines()) > 1 else str(e)
+        raise MotionGenError(f"{p / 'model.safetensors'}: weights do not fit the config ({first})") from None
+    return model.eval(), meta
+
+
+def load_trainer_state(path: str | Path) -> dict:
+    f = resolve_checkpoint(path) / "trainer_state.pt"
+    if not f.exists():
+        raise MotionGenError(f"{path}: no trainer_state.pt to resume from")
+    try:
+        return torch.load(f, map_location="cpu", weights_only=True)
+    except Exception as e:
+        raise MotionGenError(f"{f}: unreadable trainer state ({type(e).__name__}: {str(e)[:120]})") from None

@@ -1,0 +1,151 @@
+import os
+import pickle
+
+import numpy as np
+import pytest
+import torch
+
+from motiongen.errors import MotionGenError
+from motiongen.metrics import core
+from motiongen.metrics.evaluator import EvaluatorConfig, LoadedEvaluator, MotionEvaluator, load_legacy_evaluator
+from motiongen.metrics.protocol import FileSource, run_protocol
+from motiongen.data.motionfile import MotionFile
+from motiongen.skeleton import get_skeleton
+
+from conftest import random_motion
+
+
+def test_fid_known_answers():
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(5000, 4))
+    assert core.fid(a, a) == pytest.approx(0, abs=1e-6)
+    # two Gaussians: N(0, I) vs N(m, s^2 I): |m|^2 + d (1 + s^2 - 2 s)
+    m, s = np.array([1.0, 0, 2, 0]), 2.0
+    mu_a, mu_b, cov_a, cov_b = np.zeros(4), m, np.eye(4), s**2 * np.eye(4)
+    assert core.frechet_distance(mu_a, cov_a, mu_b, cov_b) == pytest.approx(5 + 4 * (1 + 4 - 4))
+    b = rng.normal(size=(20000, 4)) * s + m
+    assert core.fid(rng.normal(size=(20000, 4)), b) == pytest.approx(9.0, rel=0.05)
+
+
+def test_fid_singular_covariance_is_finite():
+    a = np.zeros((50, 3))
+    a[:, 0] = np.arange(50)
+    assert np.isfinite(core.fid(a, a + 1))
+
+
+def test_accuracy_diversity_multimodality():
+    logits = np.eye(3)[[0, 1, 2, 2]]
+    assert core.accuracy(logits, np.array([0, 1, 2, 1]), 3) == 0.75
+    rng = np.random.default_rng(0)
+    same = np.ones((10, 30))
+    assert core.diversity(same, rng) == 0
+    assert core.multimodality(same, np.array([0, 1] * 5), 2, rng) == 0
+    # two well separated classes: multimodality (within class) << diversity (across)
+    feats = np.concatenate([rng.normal(0, 0.01, (50, 2)), rng.normal(10, 0.01, (50, 2))])
+    labels = np.repeat([0, 1], 50)
+    assert core.multimodality(feats, labels, 2, rng) < 0.1 < 5 < core.diversity(feats, rng)
+
+
+def test_mmd():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 5))
+    assert np.allclose(core.mmd(x, x), 0, atol=1e-7)
+    assert core.mmd(x, x + 3).max() > 0.5
+    real = rng.normal(size=(20, 6, 2, 3))
+    labels = np.repeat([0, 1], 10)
+    avg, seq = core.mmd_per_class(real, real, labels, labels, 2)
+    assert avg == pytest.approx(0, abs=1e-6) and seq == pytest.approx(0, abs=1e-6)
+    avg2, seq2 = core.mmd_per_class(real, real + 1, labels, labels, 2)
+    assert avg2 > 0.1 and seq2 > 0.1
+
+
+def test_physical_measures_of_a_frozen_pose():
+    x = np.repeat(random_motion("smpl24", 1, 0)[None], 30, axis=1)  # (1, 30, J, 3)
+    sk = get_skeleton("smpl24")
+    assert core.jitter(x, 20) == pytest.approx(0, abs=1e-9)
+    assert core.foot_skating(x, sk.foot_joints, 20) == pytest.approx(0, abs=1e-9)
+    assert core.bone_length_std(x, sk.parents) == pytest.approx(0, abs=1e-6)
+    assert core.ground_penetration(x) == 0
+
+
+def test_physical_measures_detect_problems():
+    t = np.arange(20, dtype=float)
+    x = np.zeros((1, 20, 2, 3))
+    x[0, :, 1, 0] = 0.1 * t  # a foot sliding 0.1 m per frame along the ground
+    x[0, :, 0, 2] = 1.0
+    assert core.foot_skating(x, [1], fps=10) == pytest.approx(1.0)
+    x[0, :, 1, 2] = -0.02 * t  # and sinking
+    assert core.ground_penetration(x) > 0
+    wobbly = x.copy()
+    wobbly[0, ::2, 0, 2] += 0.1
+    assert core.jitter(wobbly, 10) > core.jitter(x, 10)
+    assert core.bone_length_std(wobbly, [-1, 0]) > 0
+
+
+def _legacy_file(tmp_path, J=24, C=12, **changes):
+    net = MotionEvaluator(EvaluatorConfig(), J, C)
+    state = net.state_dict()
+    state.update(changes)
+    f = tmp_path / "gru_evaluator.tar"
+    torch.save({"model": state, "optimizer": {"lr": 1e-3}, "iteration": 100}, f, _use_new_zipfile_serialization=False)
+    return f, net
+
+
+def test_legacy_evaluator_loads(tmp_path):
+    f, net = _legacy_file(tmp_path)
+    with open(f, "rb") as fh:
+        assert fh.read(2) != b"PK"  # not a zip archive: the legacy format
+    loaded = load_legacy_evaluator(f, 24, 12)
+    x = torch.randn(3, 60, 24, 3)
+    assert torch.allclose(loaded.features_and_logits(x)[1], net.features_and_logits(x)[1])
+
+
+def test_legacy_evaluator_bad_parameters(tmp_path):
+    f, _ = _legacy_file(tmp_path, **{"linear2.weight": torch.zeros(5, 30)})
+    with pytest.raises(MotionGenError, match=r"linear2.weight has shape \(5, 30\), expected \(12, 30\)"):
+        load_legacy_evaluator(f, 24, 12)
+    net = MotionEvaluator(EvaluatorConfig(), 24, 12)
+    state = net.state_dict()
+    del state["recurrent.weight_hh_l1"]
+    torch.save({"model": state}, f, _use_new_zipfile_serialization=False)
+    with pytest.raises(MotionGenError, match="missing evaluator parameter.*weight_hh_l1"):
+        load_legacy_evaluator(f, 24, 12)
+
+
+class _Evil:
+    def __reduce__(self):
+        return (os.system, ("touch /tmp/motiongen_pwned",))
+
+
+def test_pickle_that_runs_code_is_refused(tmp_path):
+    f = tmp_path / "evil.tar"
+    with open(f, "wb") as fh:
+        pickle.dump({"model": _Evil()}, fh)
+    if os.path.exists("/tmp/motiongen_pwned"):
+        os.remove("/tmp/motiongen_pwned")
+    with pytest.raises(MotionGenError, match="refused|not a readable"):
+        load_legacy_evaluator(f, 24, 12)
+    torch.save({"model": _Evil()}, f, _use_new_zipfile_serialization=False)
+    with pytest.raises(MotionGenError, match="refused"):
+        load_legacy_evaluator(f, 24, 12)
+    assert not os.path.exists("/tmp/motiongen_pwned")
+
+
+def test_protocol_runs_and_ranks_real_above_frozen():
+    """A tiny synthetic end-to-end: real clips as samples score an FID near the Real row."""
+    sk = get_skeleton("cmu20")
+    torch.manual_seed(0)
+    ev = LoadedEvaluator(MotionEvaluator(EvaluatorConfig(), 20, 2), 16, 1.0, "random")
+    clips = [random_motion("cmu20", 24, i, scale=0.2 + 0.3 * (i % 2)) for i in range(16)]
+    labels = np.array([i % 2 for i in range(16)])
+    motion = np.stack(clips)
+    real = FileSource("real", MotionFile(motion, labels, ["a", "b"], sk, 12, np.full(16, 24)))
+    frozen = FileSource("frozen", MotionFile(np.repeat(motion[:, :1], 24, 1), labels, ["a", "b"], sk, 12, np.full(16, 24)))
+    rows = run_protocol(clips, labels, 2, sk, 12, ev, [real, frozen], reps=3, seed=0, progress=False)
+    s = {r.name: r.summary() for r in rows}
+    assert set(s) == {"Real data", "real", "frozen"}
+    assert s["frozen"]["fid"][0] > s["real"]["fid"][0]
+    assert s["frozen"]["jitter"][0] == pytest.approx(0, abs=1e-9)
+    assert len(rows[0].values["fid"]) == 3
+    rows2 = run_protocol(clips, labels, 2, sk, 12, ev, [real], reps=3, seed=0, progress=False)
+    assert rows2[1].values["fid"] == rows[1].values["fid"]  # same seed, same numbers
