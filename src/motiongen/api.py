@@ -79,7 +79,7 @@ class Generator:
                 nz = {k: v[sl] for k, v in noise.items()}
             init = None
             if initial_pose is not None:
-                init = torch.as_tensor(np.broadcast_to(initial_pose * self.scale, (len(a),) + initial_pose.shape[-2:]))
+                init = torch.tensor(np.broadcast_to(initial_pose * self.scale, (len(a),) + initial_pose.shape[-2:]))
             w = None if action_weights is None else torch.as_tensor(action_weights[sl])
             x = self.model.sample(a, length, noise=nz, action_weights=w, initial_pose=init)
             out.append(x.numpy() / self.scale)
@@ -96,3 +96,59 @@ def load_pretrained(name_or_path: str | Path) -> Generator:
     if not hasattr(model, "sample"):
         raise MotionGenError(f"{name_or_path}: holds a {type(model).__name__}, not a generator")
     return Generator(model, meta)
+
+
+def interpolate(
+    gen: Generator, start: str, end: str | None, steps: int, length: int, seed: int
+) -> tuple[np.ndarray, list[str]]:
+    """Motions (steps, length, J, 3) morphing between two noise samples of one class (end=None)
+    or, with the same noise, from class `start` to class `end` (blending the action vector)."""
+    a, b = gen.action_indices([start])[0], gen.action_indices([end or start])[0]
+    g = torch.Generator().manual_seed(int(seed))
+    na, nb = gen.model.make_noise(1, length, g), gen.model.make_noise(1, length, g)
+    alphas = np.linspace(0.0, 1.0, steps)
+    C = len(gen.action_names)
+    weights = np.zeros((steps, C), dtype=np.float32)
+    weights[:, a] += 1 - alphas
+    weights[:, b] += alphas
+    if end is None:  # within a class: variance-preserving blend of the two noise draws
+        w = torch.tensor(alphas, dtype=torch.float32)
+        norm = torch.sqrt((1 - w) ** 2 + w**2)
+        noise = {k: (((1 - w) / norm).view(-1, *[1] * (na[k].dim() - 1)) * na[k]
+                     + (w / norm).view(-1, *[1] * (nb[k].dim() - 1)) * nb[k]) for k in na}  # fmt: skip
+        titles = [f"{gen.action_names[a]} α={x:.2f}" for x in alphas]
+    else:
+        noise = {k: v.expand(steps, *v.shape[1:]).clone() for k, v in na.items()}
+        titles = [f"{gen.action_names[a]}→{gen.action_names[b]} {x:.2f}" for x in alphas]
+    labels = np.full(steps, a)
+    return gen.sample_labels(labels, length, seed, noise=noise, action_weights=weights), titles
+
+
+def write_samples(
+    gen: Generator,
+    motion: np.ndarray,
+    labels: np.ndarray,
+    out: str | Path,
+    gif: str | Path | None = None,
+    mp4: str | Path | None = None,
+    png: str | Path | None = None,
+    bvh_dir: str | Path | None = None,
+    titles: list[str] | None = None,
+) -> list[Path]:
+    """Save samples as a motion file and, if asked, a grid GIF/MP4, a filmstrip PNG and BVH files."""
+    from motiongen.data import save_motions
+    from motiongen.data.bvh import write_bvh
+    from motiongen.render import render_file
+
+    written = [Path(out)]
+    save_motions(out, motion, labels, gen.action_names, gen.skeleton, gen.fps)
+    titles = titles or [gen.action_names[i] for i in labels]
+    for path in (gif, mp4, png):
+        if path:
+            written.append(render_file(list(motion), gen.skeleton, path, gen.fps, titles, every=10, cols=min(len(motion), 6)))
+    if bvh_dir:
+        for i, (m, a) in enumerate(zip(motion, labels)):
+            f = Path(bvh_dir) / f"{i:03d}_{gen.action_names[a]}.bvh"
+            write_bvh(f, m, gen.skeleton, gen.fps)
+            written.append(f)
+    return written

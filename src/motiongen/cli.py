@@ -160,6 +160,55 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         print(f"wrote {js} and {md}")
 
 
+# ---- generation ----------------------------------------------------------------------------------
+def _initial_pose(path: str | None, skeleton):
+    if not path:
+        return None
+    import numpy as np
+
+    from motiongen.data import check_motion, load_motions, load_npy_clip
+
+    if path.endswith(".npz"):
+        x = load_motions(path).motion[0]
+    else:
+        x = load_npy_clip(path, skeleton.num_joints)
+    x = check_motion(x, skeleton.num_joints, path)[0]
+    return (x - x[skeleton.root]).astype(np.float32)
+
+
+def cmd_sample(args: argparse.Namespace) -> None:
+    import numpy as np
+
+    from motiongen.api import load_pretrained, write_samples
+
+    gen = load_pretrained(args.checkpoint)
+    labels = np.repeat(gen.action_indices([a.strip() for a in args.action.split(",")] if args.action != "all" else "all"), args.num)
+    init = _initial_pose(args.initial_pose, gen.skeleton)
+    motion = gen.sample_labels(labels, args.length, args.seed, initial_pose=init)
+    for f in write_samples(gen, motion, labels, args.out, args.gif, args.mp4, args.png, args.bvh):
+        print(f"wrote {f}")
+
+
+def cmd_interpolate(args: argparse.Namespace) -> None:
+    from motiongen.api import interpolate, load_pretrained, write_samples
+
+    gen = load_pretrained(args.checkpoint)
+    motion, titles = interpolate(gen, args.start, args.end, args.steps, args.length, args.seed)
+    prefix = Path(args.out)
+    labels = gen.action_indices([args.start] * args.steps)
+    files = write_samples(gen, motion, labels, prefix.with_suffix(".npz"), gif=prefix.with_suffix(".gif"),
+                          png=prefix.with_suffix(".png"), titles=titles)  # fmt: skip
+    for f in files:
+        print(f"wrote {f}")
+
+
+def cmd_demo(args: argparse.Namespace) -> None:
+    from motiongen.demo import make_demo
+
+    index = make_demo(args.out, args.checkpoint, args.seed)
+    print(f"demo written to {index.parent.resolve()}/ (open {index.resolve()})")
+
+
 # ---- parser --------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from motiongen import __version__
@@ -216,6 +265,36 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--no-mmd", action="store_true", help="skip MMD_avg/MMD_seq")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=cmd_evaluate)
+
+    sm = sub.add_parser("sample", help="generate motions from a trained model")
+    sm.add_argument("--checkpoint", default="humanact12", help="a checkpoint/run folder or a shipped name")
+    sm.add_argument("--action", default="all", help="an action name, a comma-separated list, or all")
+    sm.add_argument("--num", type=int, default=1, help="motions per action")
+    sm.add_argument("--length", type=int, default=60, help="frames per motion")
+    sm.add_argument("--seed", type=int, default=0)
+    sm.add_argument("--out", required=True, help="the motion file (.npz) to write")
+    sm.add_argument("--gif", help="also a grid animation (.gif)")
+    sm.add_argument("--mp4", help="also a grid video (.mp4)")
+    sm.add_argument("--png", help="also a filmstrip (.png)")
+    sm.add_argument("--bvh", help="also one BVH file per motion in this folder")
+    sm.add_argument("--initial-pose", help="start from the first pose of a clip (.npy) or motion file (.npz)")
+    sm.set_defaults(func=cmd_sample)
+
+    ip = sub.add_parser("interpolate", help="morph between two noise samples of a class, or across classes")
+    ip.add_argument("--checkpoint", default="humanact12")
+    ip.add_argument("--from", dest="start", required=True, help="action to start from")
+    ip.add_argument("--to", dest="end", help="action to end at (omit: two samples of --from)")
+    ip.add_argument("--steps", type=int, default=6)
+    ip.add_argument("--length", type=int, default=60)
+    ip.add_argument("--seed", type=int, default=0)
+    ip.add_argument("--out", required=True, help="prefix: writes PREFIX.npz, PREFIX.gif, PREFIX.png")
+    ip.set_defaults(func=cmd_interpolate)
+
+    dm = sub.add_parser("demo", help="one motion per HumanAct12 action from the shipped model, as a web page")
+    dm.add_argument("--out", default="demo")
+    dm.add_argument("--checkpoint", default="humanact12")
+    dm.add_argument("--seed", type=int, default=0)
+    dm.set_defaults(func=cmd_demo)
 
     tr = sub.add_parser("train", help="train a model (a2m, evaluator) from a YAML config; works under torchrun")
     tr.add_argument("--config", help="a YAML config (see configs/)")

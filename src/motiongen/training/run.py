@@ -51,7 +51,13 @@ def expand_path(path: str) -> str:
     return out
 
 
-def train(cfg: RunConfig, resume: str | None = None, dataset: MotionDataset | None = None, quiet: bool = False) -> Trainer:
+def train(
+    cfg: RunConfig,
+    resume: str | None = None,
+    dataset: MotionDataset | None = None,
+    quiet: bool = False,
+    extra_hooks: list | None = None,
+) -> Trainer:
     device = setup_distributed() if cfg.train.device in ("auto", "cuda") else "cpu"
     if cfg.train.threads:
         torch.set_num_threads(cfg.train.threads)
@@ -72,7 +78,7 @@ def train(cfg: RunConfig, resume: str | None = None, dataset: MotionDataset | No
         hooks = [CheckpointHook(cfg.train.ckpt_every)]
     if not quiet and (not dist.is_initialized() or dist.get_rank() == 0):
         out.mkdir(parents=True, exist_ok=True)
-    trainer = Trainer(model, cfg.train, batcher, meta, hooks)
+    trainer = Trainer(model, cfg.train, batcher, meta, hooks + list(extra_hooks or []))
     if resume:
         from safetensors.torch import load_file
 

@@ -1,0 +1,48 @@
+"""`make demo`: one motion per action from a shipped model, written as files and a web page."""
+
+from __future__ import annotations
+
+import html
+import time
+from pathlib import Path
+
+import numpy as np
+
+from motiongen.api import load_pretrained, write_samples
+
+PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>motiongen demo</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}}
+img,video{{max-width:100%;border:1px solid #ddd}} td{{padding:2px 10px}}</style></head>
+<body><h1>motiongen demo</h1>
+<p>One motion per action, {n} actions, {length} frames at {fps:g} fps, sampled from the shipped
+model <code>{model}</code> (seed {seed}). Blue: left side, red: right side.</p>
+<h2>Animation</h2><img src="grid.gif" alt="grid animation of the sampled motions">
+<h2>Video</h2><video src="grid.mp4" controls loop muted></video>
+<h2>Filmstrip</h2><img src="filmstrip.png" alt="every 10th frame of each motion">
+<h2>Files</h2><p><a href="samples.npz">samples.npz</a> (the motion file format: motion (N, T, J, 3),
+action, action_names, skeleton, fps)</p>
+<table><tr><th>#</th><th>action</th><th>BVH</th></tr>{rows}</table>
+</body></html>
+"""
+
+
+def make_demo(out: str | Path = "demo", checkpoint: str = "humanact12", seed: int = 0, length: int = 60) -> Path:
+    t0 = time.perf_counter()
+    out = Path(out)
+    gen = load_pretrained(checkpoint)
+    labels = np.arange(len(gen.action_names))
+    motion = gen.sample_labels(labels, length, seed)
+    files = write_samples(
+        gen, motion, labels, out / "samples.npz", gif=out / "grid.gif", mp4=out / "grid.mp4",
+        png=out / "filmstrip.png", bvh_dir=out / "bvh",
+    )  # fmt: skip
+    bvh = [f for f in files if f.suffix == ".bvh"]
+    rows = "".join(
+        f'<tr><td>{i}</td><td>{html.escape(gen.action_names[a])}</td><td><a href="bvh/{f.name}">{f.name}</a></td></tr>'
+        for i, (a, f) in enumerate(zip(labels, bvh))
+    )
+    page = PAGE.format(n=len(labels), length=length, fps=gen.fps, model=html.escape(str(checkpoint)), seed=seed, rows=rows)
+    (out / "index.html").write_text(page)
+    print(f"sampled and rendered {len(labels)} motions in {time.perf_counter() - t0:.1f} s")
+    return out / "index.html"

@@ -1,0 +1,118 @@
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from motiongen.api import load_pretrained
+from motiongen.errors import MotionGenError
+from motiongen.training.checkpoint import load_checkpoint
+from motiongen.training.config import parse_overrides
+from motiongen.training.run import resolve_config, train
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ROOT / "configs" / "tiny"
+
+
+def _cfg(name, tmp, data_dir, *extra):
+    return resolve_config(str(TINY / f"{name}.yaml"), [f"data.path={data_dir}", f"train.out_dir={tmp}", *extra], None)
+
+
+def _weights(run_dir):
+    return load_file(str(Path(run_dir) / "checkpoint" / "model.safetensors"))
+
+
+@pytest.mark.parametrize("variant", [[], ["model.initial_pose_generator=true"], ["model.decoder=gcn"],
+                                     ["model.initial_pose_generator=true", "model.decoder=gcn"]])  # fmt: skip
+def test_a2m_variants_train_save_load_sample(tmp_path, humanact12_dir, variant):
+    t = train(_cfg("a2m", tmp_path, humanact12_dir, *variant), quiet=True)
+    assert np.isfinite([h["loss"] for h in t.history]).all()
+    gen = load_pretrained(tmp_path)
+    m1 = gen.sample(["walk", "sit"], num=2, length=10, seed=3)
+    assert m1.shape == (4, 10, 24, 3)
+    assert np.array_equal(m1, load_pretrained(tmp_path).sample(["walk", "sit"], num=2, length=10, seed=3))
+    assert not np.array_equal(m1, gen.sample(["walk", "sit"], num=2, length=10, seed=4))
+    meta = json.loads((tmp_path / "checkpoint" / "config.json").read_text())
+    assert meta["action_names"][1] == "walk" and meta["version"] and meta["run"]["model"]["name"] == "a2m"
+    # an initial pose is honoured as frame 1
+    pose = np.random.default_rng(0).normal(size=(24, 3)).astype(np.float32)
+    init = gen.sample_labels(np.array([0]), 5, 0, initial_pose=pose)
+    assert np.allclose(init[0, 0], pose, atol=1e-6)
+
+
+class _KillAfter:
+    """Simulates a run killed after `step` steps (the checkpoint of step 3 is on disk)."""
+
+    def __init__(self, step):
+        self.step = step
+
+    def after_step(self, trainer, step, logs):
+        if step == self.step:
+            raise KeyboardInterrupt
+
+    def after_train(self, trainer):
+        pass
+
+
+def test_resume_continues_exactly(tmp_path, humanact12_dir):
+    full = train(_cfg("a2m", tmp_path / "full", humanact12_dir, "train.schedule=cosine"), quiet=True)
+    with pytest.raises(KeyboardInterrupt):
+        train(_cfg("a2m", tmp_path / "part", humanact12_dir, "train.schedule=cosine"), quiet=True, extra_hooks=[_KillAfter(5)])
+    cfg = resolve_config(None, [], str(tmp_path / "part"))
+    assert cfg.train.steps == 6 and cfg.train.out_dir == str(tmp_path / "part")
+    resumed = train(cfg, resume=str(tmp_path / "part"), quiet=True)
+    assert [h["loss"] for h in resumed.history] == pytest.approx([h["loss"] for h in full.history], rel=1e-6, abs=1e-9)
+    a, b = _weights(tmp_path / "full"), _weights(tmp_path / "part")
+    assert all(torch.allclose(a[k], b[k], atol=1e-6) for k in a)
+
+
+def test_same_seed_same_result_other_seed_differs(tmp_path, humanact12_dir):
+    train(_cfg("a2m", tmp_path / "a", humanact12_dir), quiet=True)
+    train(_cfg("a2m", tmp_path / "b", humanact12_dir), quiet=True)
+    train(_cfg("a2m", tmp_path / "c", humanact12_dir, "train.seed=1"), quiet=True)
+    a, b, c = (_weights(tmp_path / x) for x in "abc")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert not all(torch.equal(a[k], c[k]) for k in a)
+
+
+def test_config_errors(tmp_path, humanact12_dir):
+    with pytest.raises(MotionGenError, match="unknown key.*hiden"):
+        _cfg("a2m", tmp_path, humanact12_dir, "model.hiden=3")
+    with pytest.raises(MotionGenError, match="not one of"):
+        _cfg("a2m", tmp_path, humanact12_dir, "model.decoder=transformer")
+    with pytest.raises(MotionGenError, match="not a valid int"):
+        _cfg("a2m", tmp_path, humanact12_dir, "train.steps=many")
+    with pytest.raises(MotionGenError, match="section.key"):
+        parse_overrides(["steps=3"])
+    assert _cfg("a2m", tmp_path, humanact12_dir, "train.lr=1e-3").train.lr == 1e-3
+
+
+def test_checkpoint_with_wrong_weights_is_refused(tmp_path, humanact12_dir):
+    train(_cfg("a2m", tmp_path, humanact12_dir), quiet=True)
+    meta_file = tmp_path / "checkpoint" / "config.json"
+    meta = json.loads(meta_file.read_text())
+    meta["run"]["model"]["hidden"] = 32
+    meta_file.write_text(json.dumps(meta))
+    with pytest.raises(MotionGenError, match="weights do not fit the config"):
+        load_checkpoint(tmp_path)
+
+
+@pytest.mark.slow
+def test_two_process_ddp_matches_one_process(tmp_path, humanact12_dir):
+    """torchrun with 2 CPU processes (gloo) gives the weights of 1 process with the same global batch."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT / "src")}
+    common = ["--config", str(TINY / "evaluator.yaml"), f"data.path={humanact12_dir}"]
+    torchrun = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2"]
+    subprocess.run([*torchrun, "-m", "motiongen", "train", *common, f"train.out_dir={tmp_path / 'ddp'}"],
+                   check=True, env=env, capture_output=True, timeout=300)  # fmt: skip
+    subprocess.run([sys.executable, "-m", "motiongen", "train", *common, f"train.out_dir={tmp_path / 'one'}"],
+                   check=True, env=env, capture_output=True, timeout=300)  # fmt: skip
+    a, b = _weights(tmp_path / "ddp"), _weights(tmp_path / "one")
+    assert all(torch.allclose(a[k], b[k], atol=1e-5) for k in a)
+    logs = [json.loads(line) for line in (tmp_path / "ddp" / "log.jsonl").read_text().splitlines()]
+    assert logs[-1]["step"] == 6  # only rank 0 logs
