@@ -5,14 +5,13 @@ import numpy as np
 import pytest
 import torch
 
+from conftest import random_motion
+from motiongen.data.motionfile import MotionFile
 from motiongen.errors import MotionGenError
 from motiongen.metrics import core
 from motiongen.metrics.evaluator import EvaluatorConfig, LoadedEvaluator, MotionEvaluator, load_legacy_evaluator
 from motiongen.metrics.protocol import FileSource, run_protocol
-from motiongen.data.motionfile import MotionFile
 from motiongen.skeleton import get_skeleton
-
-from conftest import random_motion
 
 
 def test_fid_known_answers():
@@ -140,7 +139,9 @@ def test_protocol_runs_and_ranks_real_above_frozen():
     labels = np.array([i % 2 for i in range(16)])
     motion = np.stack(clips)
     real = FileSource("real", MotionFile(motion, labels, ["a", "b"], sk, 12, np.full(16, 24)))
-    frozen = FileSource("frozen", MotionFile(np.repeat(motion[:, :1], 24, 1), labels, ["a", "b"], sk, 12, np.full(16, 24)))
+    frozen = FileSource(
+        "frozen", MotionFile(np.repeat(motion[:, :1], 24, 1), labels, ["a", "b"], sk, 12, np.full(16, 24))
+    )
     rows = run_protocol(clips, labels, 2, sk, 12, ev, [real, frozen], reps=3, seed=0, progress=False)
     s = {r.name: r.summary() for r in rows}
     assert set(s) == {"Real data", "real", "frozen"}

@@ -62,7 +62,11 @@ class _KillAfter:
 def test_resume_continues_exactly(tmp_path, humanact12_dir):
     full = train(_cfg("a2m", tmp_path / "full", humanact12_dir, "train.schedule=cosine"), quiet=True)
     with pytest.raises(KeyboardInterrupt):
-        train(_cfg("a2m", tmp_path / "part", humanact12_dir, "train.schedule=cosine"), quiet=True, extra_hooks=[_KillAfter(5)])
+        train(
+            _cfg("a2m", tmp_path / "part", humanact12_dir, "train.schedule=cosine"),
+            quiet=True,
+            extra_hooks=[_KillAfter(5)],
+        )
     cfg = resolve_config(None, [], str(tmp_path / "part"))
     assert cfg.train.steps == 6 and cfg.train.out_dir == str(tmp_path / "part")
     resumed = train(cfg, resume=str(tmp_path / "part"), quiet=True)

@@ -1,8 +1,8 @@
 """Python API: load a trained (or shipped) generator and sample motions in dataset units.
 
-    from motiongen import api
-    gen = api.load_pretrained("humanact12")
-    motions = gen.sample(["walk", "sit"], num=2, length=60, seed=0)   # (4, 60, 24, 3) numpy
+from motiongen import api
+gen = api.load_pretrained("humanact12")
+motions = gen.sample(["walk", "sit"], num=2, length=60, seed=0)   # (4, 60, 24, 3) numpy
 """
 
 from __future__ import annotations
@@ -145,7 +145,9 @@ def write_samples(
     titles = titles or [gen.action_names[i] for i in labels]
     for path in (gif, mp4, png):
         if path:
-            written.append(render_file(list(motion), gen.skeleton, path, gen.fps, titles, every=10, cols=min(len(motion), 6)))
+            written.append(
+                render_file(list(motion), gen.skeleton, path, gen.fps, titles, every=10, cols=min(len(motion), 6))
+            )
     if bvh_dir:
         for i, (m, a) in enumerate(zip(motion, labels)):
             f = Path(bvh_dir) / f"{i:03d}_{gen.action_names[a]}.bvh"

@@ -149,7 +149,9 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         gen = load_pretrained(c)
         if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
             raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
-        sources.append(ModelSource(Path(c).name, lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed)))
+        sources.append(
+            ModelSource(Path(c).name, lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed))
+        )
     rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, sources, args.reps, args.seed,
                         with_mmd=not args.no_mmd, progress=not args.quiet)  # fmt: skip
     title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
@@ -182,7 +184,9 @@ def cmd_sample(args: argparse.Namespace) -> None:
     from motiongen.api import load_pretrained, write_samples
 
     gen = load_pretrained(args.checkpoint)
-    labels = np.repeat(gen.action_indices([a.strip() for a in args.action.split(",")] if args.action != "all" else "all"), args.num)
+    labels = np.repeat(
+        gen.action_indices([a.strip() for a in args.action.split(",")] if args.action != "all" else "all"), args.num
+    )
     init = _initial_pose(args.initial_pose, gen.skeleton)
     motion = gen.sample_labels(labels, args.length, args.seed, initial_pose=init)
     for f in write_samples(gen, motion, labels, args.out, args.gif, args.mp4, args.png, args.bvh):

@@ -42,7 +42,9 @@ def make_demo(out: str | Path = "demo", checkpoint: str = "humanact12", seed: in
         f'<tr><td>{i}</td><td>{html.escape(gen.action_names[a])}</td><td><a href="bvh/{f.name}">{f.name}</a></td></tr>'
         for i, (a, f) in enumerate(zip(labels, bvh))
     )
-    page = PAGE.format(n=len(labels), length=length, fps=gen.fps, model=html.escape(str(checkpoint)), seed=seed, rows=rows)
+    page = PAGE.format(
+        n=len(labels), length=length, fps=gen.fps, model=html.escape(str(checkpoint)), seed=seed, rows=rows
+    )
     (out / "index.html").write_text(page)
     print(f"sampled and rendered {len(labels)} motions in {time.perf_counter() - t0:.1f} s")
     return out / "index.html"

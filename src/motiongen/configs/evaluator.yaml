@@ -10,7 +10,7 @@ model:
   layers: 2
   features: 30
 train:
-  steps: 1500
+  steps: 5000
   batch_size: 128
   lr: 1.0e-3
   schedule: cosine

@@ -72,14 +72,34 @@ def mmd(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, ...] = MMD_BANDWI
     """
     x = torch.as_tensor(x, dtype=torch.float64)
     y = torch.as_tensor(y, dtype=torch.float64)
+    batch, m = x.shape[:-2], x.shape[-2]
+    x, y = x.reshape(-1, m, x.shape[-1]), y.reshape(-1, m, y.shape[-1])
+    out = torch.empty(len(x), len(bandwidths), dtype=torch.float64)
+    step = max(1, (1 << 22) // (m * m))  # set pairs per chunk: bounds the memory of the kernels
+    for i in range(0, len(x), step):
+        out[i : i + step] = _mmd2_chunk(x[i : i + step], y[i : i + step], bandwidths)
+    return out.clamp_min(0).sqrt().reshape(*batch, len(bandwidths)).numpy()
+
+
+def _mmd2_chunk(x: torch.Tensor, y: torch.Tensor, bandwidths: tuple[float, ...]) -> torch.Tensor:
+    # Squared distances in float64 (no cancellation), kernels in float32 (exp is the hot spot),
+    # sums in float64. The i == j terms are removed analytically instead of by masking.
     m = x.shape[-2]
-    d_xx, d_yy, d_xy = torch.cdist(x, x).square(), torch.cdist(y, y).square(), torch.cdist(x, y).square()
-    off = ~torch.eye(m, dtype=torch.bool)
+    d = torch.stack([_sq_dist(x, x), _sq_dist(y, y), _sq_dist(x, y)]).float()  # (3, n, m, m)
+    d_diag_xy = torch.diagonal(d[2], dim1=-2, dim2=-1).double()  # (n, m)
+    sign = torch.tensor([1.0, 1.0, -2.0], dtype=torch.float64)[:, None]
     out = []
     for b in bandwidths:
-        k = torch.exp(-d_xx / b) + torch.exp(-d_yy / b) - 2 * torch.exp(-d_xy / b)
-        out.append((k * off).sum((-1, -2)) / (m * (m - 1)))
-    return torch.stack(out, -1).clamp_min(0).sqrt().numpy()
+        k = torch.exp(d * (-1.0 / b)).sum((-1, -2), dtype=torch.float64)  # (3, n)
+        total = (k * sign).sum(0) - (2 * m - 2 * torch.exp(d_diag_xy * (-1.0 / b)).sum(-1))
+        out.append(total / (m * (m - 1)))
+    return torch.stack(out, -1)
+
+
+def _sq_dist(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    return (
+        a.square().sum(-1)[..., :, None] + b.square().sum(-1)[..., None, :] - 2 * a @ b.transpose(-1, -2)
+    ).clamp_min(0)
 
 
 def mmd_per_class(

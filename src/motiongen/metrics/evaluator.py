@@ -119,9 +119,7 @@ def load_legacy_evaluator(path: str | Path, num_joints: int, num_classes: int) -
     return net.eval()
 
 
-def load_evaluator(
-    name_or_path: str | Path, num_joints: int, num_classes: int, skeleton_name: str
-) -> LoadedEvaluator:
+def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, skeleton_name: str) -> LoadedEvaluator:
     """A shipped evaluator by dataset name ('humanact12', 'cmu'), one of our checkpoint folders,
     or a published legacy evaluator file."""
     from motiongen.training.checkpoint import load_checkpoint

@@ -54,7 +54,9 @@ class FileSource:
         have = np.bincount(self.mf.action, minlength=len(counts))
         short = [self.mf.action_names[c] for c in range(len(counts)) if counts[c] > 0 and have[c] < 2]
         if short:
-            raise MotionGenError(f"{where}: fewer than 2 motions of class(es) {', '.join(short)} (multimodality needs pairs)")
+            raise MotionGenError(
+                f"{where}: fewer than 2 motions of class(es) {', '.join(short)} (multimodality needs pairs)"
+            )
 
     def draw(self, counts, length, rng):
         motions, labels = [], []

@@ -56,7 +56,9 @@ class GaussianGRU(nn.Module):
         self.mu = nn.Linear(hidden, latent)
         self.logvar = nn.Linear(hidden, latent)
 
-    def forward(self, x: torch.Tensor, h: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def forward(
+        self, x: torch.Tensor, h: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """x (B, T, in) -> mu, logvar (B, T, Z) and the hidden state (layers, B, H)."""
         y, h = self.gru(self.embed(x), h)
         return self.mu(y), self.logvar(y), h

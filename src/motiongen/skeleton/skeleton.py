@@ -270,6 +270,7 @@ CMU20 = Skeleton(
     foot_joints=(14, 15, 18, 19),
 )
 
+
 def to_z_up(x: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     """Rotate data coordinates (..., 3) into a right-handed frame whose z is the skeleton's up."""
     u = np.asarray(skeleton.up, dtype=np.float64)

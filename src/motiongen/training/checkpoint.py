@@ -62,7 +62,9 @@ def resolve_checkpoint(name_or_path: str | Path) -> Path:
         return p / "checkpoint"
     if (PRETRAINED / str(name_or_path) / "config.json").exists():
         return PRETRAINED / str(name_or_path)
-    shipped = sorted(d.name for d in PRETRAINED.iterdir() if (d / "config.json").exists()) if PRETRAINED.exists() else []
+    shipped = (
+        sorted(d.name for d in PRETRAINED.iterdir() if (d / "config.json").exists()) if PRETRAINED.exists() else []
+    )
     raise MotionGenError(f"{name_or_path}: no checkpoint there (a folder with config.json, or one of {shipped})")
 
 

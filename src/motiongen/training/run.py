@@ -65,7 +65,9 @@ def train(
     facts = data_facts(ds, cfg)
     torch.manual_seed(cfg.train.seed)  # the initial weights
     model = build_model(cfg.model, facts).to(device)
-    batcher = WindowBatcher(ds, cfg.data.length, cfg.data.scale, 0.5 if cfg.data.mirror else 0.0, cfg.train.seed, device)
+    batcher = WindowBatcher(
+        ds, cfg.data.length, cfg.data.scale, 0.5 if cfg.data.mirror else 0.0, cfg.train.seed, device
+    )
     meta = {
         "run": cfg.to_dict(),
         "data": facts,
@@ -73,7 +75,10 @@ def train(
         "skeleton": ds.skeleton.name,
     }
     out = Path(cfg.train.out_dir)
-    hooks = [ProgressHook(cfg.train.log_every, None if quiet else out / "log.jsonl"), CheckpointHook(cfg.train.ckpt_every)]
+    hooks = [
+        ProgressHook(cfg.train.log_every, None if quiet else out / "log.jsonl"),
+        CheckpointHook(cfg.train.ckpt_every),
+    ]
     if quiet:
         hooks = [CheckpointHook(cfg.train.ckpt_every)]
     if not quiet and (not dist.is_initialized() or dist.get_rank() == 0):

@@ -1,0 +1,53 @@
+"""Helpers shared by the benchmarks: timing, peak memory, and writing bench/results/NAME.json."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import resource
+import time
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def timed(fn, repeat: int = 3) -> float:
+    """Best wall time of `repeat` calls, in seconds."""
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def machine() -> dict:
+    import torch
+
+    return {"cpus": os.cpu_count(), "torch_threads": torch.get_num_threads(), "python": platform.python_version(),
+            "torch": torch.__version__, "processor": platform.processor() or platform.machine()}  # fmt: skip
+
+
+def write(name: str, figures: dict) -> Path:
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    out = RESULTS / f"{name}.json"
+    out.write_text(
+        json.dumps(
+            {"benchmark": name, "date": time.strftime("%Y-%m-%d %H:%M"), "machine": machine(), **figures}, indent=1
+        )
+    )
+    print(json.dumps(figures, indent=1))
+    print(f"wrote {out}")
+    return out
+
+
+def data_root() -> Path:
+    path = os.environ.get("MOTIONGEN_DATA")
+    if not path:
+        raise SystemExit("set MOTIONGEN_DATA to the folder holding humanact12/ and cmu_a2m/")
+    return Path(path)

@@ -1,0 +1,80 @@
+"""`motiongen evaluate` end to end on synthetic data, with an evaluator written in the legacy format."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from motiongen.cli import main
+from motiongen.data import load_dataset, save_motions
+from motiongen.metrics.evaluator import EvaluatorConfig, MotionEvaluator
+from motiongen.skeleton import get_skeleton
+
+
+@pytest.fixture
+def setup(tmp_path, humanact12_dir):
+    torch.manual_seed(0)
+    ev = tmp_path / "ev.tar"
+    net = MotionEvaluator(EvaluatorConfig(), 24, 12)
+    torch.save({"model": net.state_dict(), "iteration": 1}, ev, _use_new_zipfile_serialization=False)
+    ds = load_dataset(humanact12_dir)
+    motion = np.stack([c[:30] for c in ds.clips])
+    good = tmp_path / "good.npz"
+    save_motions(good, motion, ds.actions, ds.action_names, ds.skeleton, ds.fps)
+    return tmp_path, humanact12_dir, ev, ds, motion
+
+
+def _run(data, ev, *extra):
+    return main(["evaluate", "--data", str(data), "--evaluator", str(ev), "--reps", "2", "--quiet", *extra])
+
+
+def test_evaluate_writes_table(setup, capsys):
+    tmp, data, ev, ds, motion = setup
+    assert _run(data, ev, "--samples", str(tmp / "good.npz"), "--out", str(tmp / "t")) == 0
+    out = capsys.readouterr().out
+    assert "| Real data |" in out and "| good |" in out and "FID ↓" in out and " ± " in out
+    table = json.loads((tmp / "t.json").read_text())
+    assert [r["name"] for r in table["rows"]] == ["Real data", "good"]
+    assert len(table["rows"][1]["replications"]["fid"]) == 2
+    assert (tmp / "t.md").read_text().count("|") > 20
+
+
+@pytest.mark.parametrize(
+    "problem,match",
+    [
+        ("joints", "expected 24"),
+        ("nan", "NaN or Inf"),
+        ("action", "outside the 12 action names"),
+        ("few", "fewer than 2 motions"),
+    ],
+)
+def test_evaluate_bad_samples(setup, capsys, problem, match):
+    tmp, data, ev, ds, motion = setup
+    f = tmp / "bad.npz"
+    if problem == "joints":
+        save_motions(f, np.zeros((9, 30, 20, 3)), ds.actions, ds.action_names, get_skeleton("cmu20"), 20)
+    elif problem == "nan":
+        m = motion.copy()
+        m[2, 5, 3, 1] = np.nan
+        save_motions(f, m, ds.actions, ds.action_names, ds.skeleton, ds.fps)
+    elif problem == "action":
+        save_motions(f, motion, np.full(9, 12), ds.action_names + ["extra"], ds.skeleton, ds.fps)
+        z = dict(np.load(f))
+        z["action_names"] = np.array(ds.action_names)
+        np.savez(f, **z)
+    elif problem == "few":
+        save_motions(f, motion[:4], ds.actions[:4], ds.action_names, ds.skeleton, ds.fps)
+    assert _run(data, ev, "--samples", str(f)) == 1
+    err = capsys.readouterr().err
+    assert match in err and "bad.npz" in err and err.count("\n") == 1
+
+
+def test_evaluate_bad_evaluator(setup, capsys):
+    tmp, data, ev, ds, motion = setup
+    bad = tmp / "bad_ev.tar"
+    state = MotionEvaluator(EvaluatorConfig(), 24, 12).state_dict()
+    state["linear1.weight"] = torch.zeros(30, 64)
+    torch.save({"model": state}, bad, _use_new_zipfile_serialization=False)
+    assert _run(data, bad, "--samples", str(tmp / "good.npz")) == 1
+    assert "linear1.weight has shape (30, 64)" in capsys.readouterr().err
