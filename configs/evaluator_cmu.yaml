@@ -5,5 +5,5 @@ data:
   length: 100
   scale: 0.05
 train:
-  steps: 3000
+  steps: 2000
   out_dir: runs/evaluator_cmu

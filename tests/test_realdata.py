@@ -40,3 +40,39 @@ def test_cli_info_on_real_data(real_data, capsys):
     assert main(["data", "info", str(real_data / "humanact12")]) == 0
     out = capsys.readouterr().out
     assert "clips: 1,191" in out and "frames: 90,099" in out and re.search(r"lift_dumbbell\s+218\n", out)
+
+
+def _as_file_source(ds, name, motion):
+    from motiongen.data.motionfile import MotionFile
+    from motiongen.metrics.protocol import FileSource
+
+    return FileSource(name, MotionFile(motion, ds.actions, ds.action_names, ds.skeleton, ds.fps, np.full(len(ds), motion.shape[1])))
+
+
+@pytest.mark.slow
+def test_shipped_evaluator_ranks_real_clips_above_frozen_poses(humanact12):
+    from motiongen.data.transforms import crop_or_pad
+    from motiongen.metrics.evaluator import load_evaluator
+    from motiongen.metrics.protocol import run_protocol
+
+    ds = humanact12
+    ev = load_evaluator("humanact12", 24, 12, "smpl24")
+    rng = np.random.default_rng(7)
+    real = np.stack([crop_or_pad(c, 60, rng) for c in ds.clips])
+    sources = [_as_file_source(ds, "real", real), _as_file_source(ds, "frozen", np.repeat(real[:, :1], 60, 1))]
+    rows = run_protocol(ds.clips, ds.actions, 12, ds.skeleton, ds.fps, ev, sources, reps=2, seed=0, with_mmd=False, progress=False)
+    s = {r.name: r.summary() for r in rows}
+    assert s["Real data"]["accuracy"][0] > 0.95
+    assert s["real"]["fid"][0] < 0.1 and abs(s["real"]["fid"][0] - s["Real data"]["fid"][0]) < 0.1
+    assert s["frozen"]["fid"][0] > 20 * s["real"]["fid"][0] + 1
+    assert s["frozen"]["accuracy"][0] < s["real"]["accuracy"][0] - 0.2
+
+
+@pytest.mark.slow
+def test_shipped_models_sample_on_real_skeletons(real_data):
+    from motiongen.api import load_pretrained
+
+    for name, J, C in (("humanact12", 24, 12), ("cmu", 20, 8)):
+        gen = load_pretrained(name)
+        x = gen.sample("all", num=1, length=30, seed=0)
+        assert x.shape == (C, 30, J, 3) and np.isfinite(x).all()

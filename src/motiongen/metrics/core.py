@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 from scipy import linalg
@@ -82,17 +84,34 @@ def mmd(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, ...] = MMD_BANDWI
 
 
 def _mmd2_chunk(x: torch.Tensor, y: torch.Tensor, bandwidths: tuple[float, ...]) -> torch.Tensor:
-    # Squared distances in float64 (no cancellation), kernels in float32 (exp is the hot spot),
-    # sums in float64. The i == j terms are removed analytically instead of by masking.
+    """MMD^2 (n, len(bandwidths)) for n set pairs x, y (n, m, D).
+
+    S_b = sum_ij exp(-d_ij / b) over the three kernel matrices, with the i == j terms removed
+    analytically. Where every d/b < 1e-2 a 4th-order Taylor series in exact float64 moments of d
+    stands in for exp (relative error < 1e-10); where every off-diagonal d/b > 80 the off-diagonal
+    terms are below 1e-34 and taken as 0; elsewhere kernels are computed in float32 (sums in
+    float64) -- exp over m^2 pairs per frame is the protocol's hot spot.
+    """
     m = x.shape[-2]
-    d = torch.stack([_sq_dist(x, x), _sq_dist(y, y), _sq_dist(x, y)]).float()  # (3, n, m, m)
-    d_diag_xy = torch.diagonal(d[2], dim1=-2, dim2=-1).double()  # (n, m)
+    d = torch.stack([_sq_dist(x, x), _sq_dist(y, y), _sq_dist(x, y)])  # (3, n, m, m) float64
+    diag_xy = torch.diagonal(d[2], dim1=-2, dim2=-1)  # (n, m)
+    eye = torch.eye(m, dtype=torch.bool)
+    off = d.masked_select(~eye.expand_as(d))
+    d_min, d_max = float(off.min()), float(d.max())
+    moments = [d.pow(p).sum((-1, -2)) for p in range(1, 5)]  # (3, n) each
+    d32 = d.float()
     sign = torch.tensor([1.0, 1.0, -2.0], dtype=torch.float64)[:, None]
     out = []
     for b in bandwidths:
-        k = torch.exp(d * (-1.0 / b)).sum((-1, -2), dtype=torch.float64)  # (3, n)
-        total = (k * sign).sum(0) - (2 * m - 2 * torch.exp(d_diag_xy * (-1.0 / b)).sum(-1))
-        out.append(total / (m * (m - 1)))
+        diag = 2 * m - 2 * torch.exp(-diag_xy / b).sum(-1)  # the i == j terms of xx, yy, -2 xy
+        if d_min / b > 80:
+            out.append(torch.zeros(len(diag), dtype=torch.float64))
+            continue
+        if d_max / b < 1e-2:
+            k = m * m + sum((-1) ** p * moments[p - 1] / (math.factorial(p) * b**p) for p in range(1, 5))
+        else:
+            k = torch.exp(d32 * (-1.0 / b)).sum((-1, -2), dtype=torch.float64)  # (3, n)
+        out.append(((k * sign).sum(0) - diag) / (m * (m - 1)))
     return torch.stack(out, -1)
 
 

@@ -161,7 +161,8 @@ def render_filmstrip(
     fig, axes = plt.subplots(
         len(motions), cols, figsize=(cols * panel_px / dpi, len(motions) * panel_px / dpi), dpi=dpi, squeeze=False
     )
-    fig.subplots_adjust(0.01, 0.01, 0.99, 0.9, 0.0, 0.25)
+    height_in = len(motions) * panel_px / dpi
+    fig.subplots_adjust(0.01, 0.01, 0.99, 1 - 0.25 / height_in, 0.0, 0.25)
     for r, (m, ts) in enumerate(zip(motions, steps)):
         for c, ax in enumerate(axes[r]):
             if c >= len(ts):
