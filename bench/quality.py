@@ -27,6 +27,8 @@ def main() -> None:
     p.add_argument("--evaluator", default="humanact12")
     p.add_argument("--runs", default="runs", help="folder holding the four training runs")
     p.add_argument("--name", default="quality_humanact12")
+    p.add_argument("--only", nargs="*", default=RUNS, help="which of the four runs (default: all)")
+    p.add_argument("--no-sanity", action="store_true", help="skip the real-clips and frozen-pose rows")
     args = p.parse_args()
     data = data_root() / "humanact12"
     ds = load_dataset(data)
@@ -36,9 +38,11 @@ def main() -> None:
         real_f, frozen_f = Path(d) / "real_clips.npz", Path(d) / "frozen_first_pose.npz"
         save_motions(real_f, real, ds.actions, ds.action_names, ds.skeleton, ds.fps)
         save_motions(frozen_f, np.repeat(real[:, :1], 60, 1), ds.actions, ds.action_names, ds.skeleton, ds.fps)
-        checkpoints = [str(Path(args.runs) / r) for r in RUNS if (Path(args.runs) / r / "checkpoint").exists()]
-        argv = ["evaluate", "--data", str(data), "--evaluator", args.evaluator, "--reps", str(args.reps),
-                "--samples", str(real_f), str(frozen_f), "--out", str(RESULTS / args.name)]  # fmt: skip
+        checkpoints = [str(Path(args.runs) / r) for r in args.only if (Path(args.runs) / r / "checkpoint").exists()]
+        argv = ["evaluate", "--data", str(data), "--evaluator", args.evaluator, "--reps", str(args.reps), "--quiet",
+                "--out", str(RESULTS / args.name)]  # fmt: skip
+        if not args.no_sanity:
+            argv += ["--samples", str(real_f), str(frozen_f)]
         if checkpoints:
             argv += ["--checkpoint", *checkpoints]
         sys.exit(cli(argv))

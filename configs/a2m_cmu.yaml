@@ -1,10 +1,10 @@
 # Action2Motion on the CMU 8-action set: 100-frame windows, positions divided by 20 (PROTOCOL §1).
-# 1000 steps: what this session's CPU budget allowed beside the HumanAct12 ablation.
+# 500 steps: what this session's CPU budget allowed beside the HumanAct12 ablation.
 base: a2m_humanact12.yaml
 data:
   path: ${MOTIONGEN_DATA}/cmu_a2m
   length: 100
   scale: 0.05
 train:
-  steps: 1000
+  steps: 500
   out_dir: runs/a2m_cmu

@@ -78,3 +78,14 @@ def test_evaluate_bad_evaluator(setup, capsys):
     torch.save({"model": state}, bad, _use_new_zipfile_serialization=False)
     assert _run(data, bad, "--samples", str(tmp / "good.npz")) == 1
     assert "linear1.weight has shape (30, 64)" in capsys.readouterr().err
+
+
+def test_evaluator_train_then_evaluate_with_it(setup, capsys):
+    tmp, data, ev, ds, motion = setup
+    run = tmp / "my_eval"
+    argv = ["evaluator", "train", "--data", str(data), "--out", str(run), "train.steps=3", "model.hidden=8", "train.threads=1"]
+    assert main(argv) == 0
+    meta = json.loads((run / "checkpoint" / "config.json").read_text())
+    assert meta["data"]["length"] == 60 and meta["run"]["model"]["name"] == "evaluator"
+    assert _run(data, run, "--samples", str(tmp / "good.npz")) == 0
+    assert "| good |" in capsys.readouterr().out

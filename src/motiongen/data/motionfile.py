@@ -46,6 +46,7 @@ def atomic_write(path: str | Path, write) -> None:
     os.close(fd)
     try:
         write(tmp)
+        os.chmod(tmp, 0o644)  # mkstemp makes files private; results and samples are for sharing
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

@@ -33,6 +33,7 @@ def save_checkpoint(
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.tmp-"))
+    tmp.chmod(0o755)
     try:
         (tmp / "config.json").write_text(json.dumps({**meta, "version": __version__}, indent=1))
         state = {k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}
