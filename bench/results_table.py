@@ -6,8 +6,30 @@ import sys
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parent / "results"
-COLS = ["fid", "accuracy", "diversity", "multimodality", "mmd_avg", "mmd_seq", "bone_std_cm", "foot_skate", "jitter", "penetration_cm"]
-HEAD = ["FID ↓", "Accuracy ↑", "Diversity →", "Multimodality →", "MMD_avg ↓", "MMD_seq ↓", "Bone std (cm) ↓", "Foot skate (m/s) ↓", "Jitter (m/s³) ↓", "Penetration (cm) ↓"]
+COLS = [
+    "fid",
+    "accuracy",
+    "diversity",
+    "multimodality",
+    "mmd_avg",
+    "mmd_seq",
+    "bone_std_cm",
+    "foot_skate",
+    "jitter",
+    "penetration_cm",
+]
+HEAD = [
+    "FID ↓",
+    "Accuracy ↑",
+    "Diversity →",
+    "Multimodality →",
+    "MMD_avg ↓",
+    "MMD_seq ↓",
+    "Bone std (cm) ↓",
+    "Foot skate (m/s) ↓",
+    "Jitter (m/s³) ↓",
+    "Penetration (cm) ↓",
+]
 NAMES = {
     "a2m_humanact12": "Action2Motion (ours, 2k steps)",
     "a2m_ipg_humanact12": "+ initial pose generator",

@@ -83,7 +83,17 @@ def test_evaluate_bad_evaluator(setup, capsys):
 def test_evaluator_train_then_evaluate_with_it(setup, capsys):
     tmp, data, ev, ds, motion = setup
     run = tmp / "my_eval"
-    argv = ["evaluator", "train", "--data", str(data), "--out", str(run), "train.steps=3", "model.hidden=8", "train.threads=1"]
+    argv = [
+        "evaluator",
+        "train",
+        "--data",
+        str(data),
+        "--out",
+        str(run),
+        "train.steps=3",
+        "model.hidden=8",
+        "train.threads=1",
+    ]
     assert main(argv) == 0
     meta = json.loads((run / "checkpoint" / "config.json").read_text())
     assert meta["data"]["length"] == 60 and meta["run"]["model"]["name"] == "evaluator"

@@ -46,7 +46,9 @@ def _as_file_source(ds, name, motion):
     from motiongen.data.motionfile import MotionFile
     from motiongen.metrics.protocol import FileSource
 
-    return FileSource(name, MotionFile(motion, ds.actions, ds.action_names, ds.skeleton, ds.fps, np.full(len(ds), motion.shape[1])))
+    return FileSource(
+        name, MotionFile(motion, ds.actions, ds.action_names, ds.skeleton, ds.fps, np.full(len(ds), motion.shape[1]))
+    )
 
 
 @pytest.mark.slow
@@ -60,7 +62,9 @@ def test_shipped_evaluator_ranks_real_clips_above_frozen_poses(humanact12):
     rng = np.random.default_rng(7)
     real = np.stack([crop_or_pad(c, 60, rng) for c in ds.clips])
     sources = [_as_file_source(ds, "real", real), _as_file_source(ds, "frozen", np.repeat(real[:, :1], 60, 1))]
-    rows = run_protocol(ds.clips, ds.actions, 12, ds.skeleton, ds.fps, ev, sources, reps=2, seed=0, with_mmd=False, progress=False)
+    rows = run_protocol(
+        ds.clips, ds.actions, 12, ds.skeleton, ds.fps, ev, sources, reps=2, seed=0, with_mmd=False, progress=False
+    )
     s = {r.name: r.summary() for r in rows}
     assert s["Real data"]["accuracy"][0] > 0.95
     assert s["real"]["fid"][0] < 0.1 and abs(s["real"]["fid"][0] - s["Real data"]["fid"][0]) < 0.1
