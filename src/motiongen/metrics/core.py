@@ -77,7 +77,7 @@ def mmd(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, ...] = MMD_BANDWI
     batch, m = x.shape[:-2], x.shape[-2]
     x, y = x.reshape(-1, m, x.shape[-1]), y.reshape(-1, m, y.shape[-1])
     out = torch.empty(len(x), len(bandwidths), dtype=torch.float64)
-    step = max(1, (1 << 22) // (m * m))  # set pairs per chunk: bounds the memory of the kernels
+    step = max(1, (1 << 16) // (m * m))  # set pairs per chunk: the kernels of a chunk stay in cache (fastest here)
     for i in range(0, len(x), step):
         out[i : i + step] = _mmd2_chunk(x[i : i + step], y[i : i + step], bandwidths)
     return out.clamp_min(0).sqrt().reshape(*batch, len(bandwidths)).numpy()
@@ -96,9 +96,9 @@ def _mmd2_chunk(x: torch.Tensor, y: torch.Tensor, bandwidths: tuple[float, ...])
     d = torch.stack([_sq_dist(x, x), _sq_dist(y, y), _sq_dist(x, y)])  # (3, n, m, m) float64
     diag_xy = torch.diagonal(d[2], dim1=-2, dim2=-1)  # (n, m)
     eye = torch.eye(m, dtype=torch.bool)
-    off = d.masked_select(~eye.expand_as(d))
-    d_min, d_max = float(off.min()), float(d.max())
-    moments = [d.pow(p).sum((-1, -2)) for p in range(1, 5)]  # (3, n) each
+    d_min, d_max = float(d.masked_fill(eye, math.inf).amin()), float(d.amax())
+    d2 = d * d
+    moments = [t.sum((-1, -2)) for t in (d, d2, d2 * d, d2 * d2)]  # sum of d^p, p = 1..4: (3, n) each
     d32 = d.float()
     sign = torch.tensor([1.0, 1.0, -2.0], dtype=torch.float64)[:, None]
     out = []
