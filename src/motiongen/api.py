@@ -74,9 +74,7 @@ class Generator:
         for i in range(0, len(labels), batch_size):
             sl = slice(i, i + batch_size)
             a = torch.as_tensor(labels[sl], dtype=torch.long)
-            nz = noise or self.model.make_noise(len(a), length, g)
-            if noise is not None:
-                nz = {k: v[sl] for k, v in noise.items()}
+            nz = self.model.make_noise(len(a), length, g) if noise is None else {k: v[sl] for k, v in noise.items()}
             init = None
             if initial_pose is not None:
                 init = torch.tensor(np.broadcast_to(initial_pose * self.scale, (len(a),) + initial_pose.shape[-2:]))

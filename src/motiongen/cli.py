@@ -168,13 +168,15 @@ def _initial_pose(path: str | None, skeleton):
         return None
     import numpy as np
 
-    from motiongen.data import check_motion, load_motions, load_npy_clip
+    from motiongen.data import load_motions, load_npy_clip
 
-    if path.endswith(".npz"):
-        x = load_motions(path).motion[0]
-    else:
-        x = load_npy_clip(path, skeleton.num_joints)
-    x = check_motion(x, skeleton.num_joints, path)[0]
+    # both loaders validate shape, joint count and finiteness
+    clip = (
+        load_motions(path, skeleton=skeleton).motion[0]
+        if path.endswith(".npz")
+        else load_npy_clip(path, skeleton.num_joints)
+    )
+    x = clip[0]
     return (x - x[skeleton.root]).astype(np.float32)
 
 

@@ -7,9 +7,8 @@ weights are safetensors, the legacy files go through `torch.load(weights_only=Tr
 
 from __future__ import annotations
 
-import json
 import pickle
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +16,6 @@ import torch
 from torch import nn
 
 from motiongen.errors import MotionGenError
-
-PRETRAINED = Path(__file__).resolve().parent.parent / "pretrained"
 
 
 @dataclass
@@ -122,11 +119,11 @@ def load_legacy_evaluator(path: str | Path, num_joints: int, num_classes: int) -
 def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, skeleton_name: str) -> LoadedEvaluator:
     """A shipped evaluator by dataset name ('humanact12', 'cmu'), one of our checkpoint folders,
     or a published legacy evaluator file."""
-    from motiongen.training.checkpoint import load_checkpoint
+    from motiongen.training.checkpoint import load_checkpoint, resolve_checkpoint
 
     p = Path(name_or_path)
-    if not p.exists() and (PRETRAINED / f"evaluator_{name_or_path}").is_dir():
-        p = PRETRAINED / f"evaluator_{name_or_path}"
+    if not p.exists():  # a shipped evaluator's name: the checkpoint resolver finds it
+        p = resolve_checkpoint(f"evaluator_{name_or_path}")
     if p.is_dir():
         net, meta = load_checkpoint(p)
         if not isinstance(net, MotionEvaluator):
@@ -141,7 +138,3 @@ def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, 
         length, scale = protocol_defaults(skeleton_name)
         return LoadedEvaluator(load_legacy_evaluator(p, num_joints, num_classes), length, scale, str(p))
     raise MotionGenError(f"{name_or_path}: no such evaluator (a folder, a legacy .tar/.pt file, or humanact12|cmu)")
-
-
-def evaluator_summary(ev: LoadedEvaluator) -> str:
-    return json.dumps({"source": ev.source, "length": ev.length, "scale": ev.scale, **asdict(ev.net.config)})

@@ -75,14 +75,11 @@ def train(
         "skeleton": ds.skeleton.name,
     }
     out = Path(cfg.train.out_dir)
-    hooks = [
-        ProgressHook(cfg.train.log_every, None if quiet else out / "log.jsonl"),
-        CheckpointHook(cfg.train.ckpt_every),
-    ]
-    if quiet:
-        hooks = [CheckpointHook(cfg.train.ckpt_every)]
-    if not quiet and (not dist.is_initialized() or dist.get_rank() == 0):
-        out.mkdir(parents=True, exist_ok=True)
+    hooks = [CheckpointHook(cfg.train.ckpt_every)]
+    if not quiet:
+        hooks.insert(0, ProgressHook(cfg.train.log_every, out / "log.jsonl"))
+        if not dist.is_initialized() or dist.get_rank() == 0:
+            out.mkdir(parents=True, exist_ok=True)
     trainer = Trainer(model, cfg.train, batcher, meta, hooks + list(extra_hooks or []))
     if resume:
         from safetensors.torch import load_file
