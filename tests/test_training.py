@@ -11,8 +11,8 @@ from safetensors.torch import load_file
 
 from motiongen.api import load_pretrained
 from motiongen.errors import MotionGenError
-from motiongen.training.checkpoint import load_checkpoint
 from motiongen.training.config import parse_overrides
+from motiongen.training.registry import load_checkpoint
 from motiongen.training.run import resolve_config, train
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,6 +43,25 @@ def test_a2m_variants_train_save_load_sample(tmp_path, humanact12_dir, variant):
     pose = np.random.default_rng(0).normal(size=(24, 3)).astype(np.float32)
     init = gen.sample_labels(np.array([0]), 5, 0, initial_pose=pose)
     assert np.allclose(init[0, 0], pose, atol=1e-6)
+
+
+def test_periodic_evaluation_logs_protocol_metrics(tmp_path, humanact12_dir):
+    """train.eval_every runs one protocol replication against the given evaluator and logs it."""
+    from motiongen.metrics.evaluator import EvaluatorConfig, MotionEvaluator
+
+    torch.manual_seed(0)
+    ev = tmp_path / "ev.tar"
+    torch.save(
+        {"model": MotionEvaluator(EvaluatorConfig(), 24, 12).state_dict()}, ev, _use_new_zipfile_serialization=False
+    )
+    run = tmp_path / "run"
+    train(_cfg("a2m", run, humanact12_dir, "train.eval_every=3", f"train.eval_evaluator={ev}"), quiet=True)
+    lines = [json.loads(line) for line in (run / "eval.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in lines] == [3, 6]
+    assert all(np.isfinite(r["fid"]) and 0 <= r["accuracy"] <= 1 and r["diversity"] > 0 for r in lines)
+    assert lines[0]["fid"] != lines[1]["fid"]  # the model moved between the two evaluations
+    with pytest.raises(MotionGenError, match="eval_evaluator"):
+        train(_cfg("a2m", tmp_path / "r2", humanact12_dir, "train.eval_every=3"), quiet=True)
 
 
 class _KillAfter:

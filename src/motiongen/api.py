@@ -15,7 +15,7 @@ import torch
 
 from motiongen.errors import MotionGenError
 from motiongen.skeleton import Skeleton
-from motiongen.training.checkpoint import load_checkpoint
+from motiongen.training.registry import load_checkpoint
 
 
 @dataclass

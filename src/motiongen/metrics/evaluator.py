@@ -15,6 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from motiongen.checkpoint import load_weights, read_meta, resolve_checkpoint
 from motiongen.errors import MotionGenError
 
 
@@ -119,15 +120,21 @@ def load_legacy_evaluator(path: str | Path, num_joints: int, num_classes: int) -
 def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, skeleton_name: str) -> LoadedEvaluator:
     """A shipped evaluator by dataset name ('humanact12', 'cmu'), one of our checkpoint folders,
     or a published legacy evaluator file."""
-    from motiongen.training.checkpoint import load_checkpoint, resolve_checkpoint
-
     p = Path(name_or_path)
     if not p.exists():  # a shipped evaluator's name: the checkpoint resolver finds it
         p = resolve_checkpoint(f"evaluator_{name_or_path}")
     if p.is_dir():
-        net, meta = load_checkpoint(p)
-        if not isinstance(net, MotionEvaluator):
-            raise MotionGenError(f"{p}: not an evaluator checkpoint (it holds {type(net).__name__})")
+        meta = read_meta(p)
+        model_cfg = meta.get("run", {}).get("model", {})
+        if model_cfg.get("name") != "evaluator":
+            raise MotionGenError(f"{p}: not an evaluator checkpoint (it holds model {model_cfg.get('name')!r})")
+        try:
+            cfg = EvaluatorConfig(**model_cfg)
+            facts = meta["data"]
+            net = MotionEvaluator(cfg, facts["num_joints"], facts["num_classes"])
+        except (TypeError, KeyError) as e:
+            raise MotionGenError(f"{p / 'config.json'}: not a valid evaluator config ({e})") from None
+        load_weights(net, p)
         if net.num_joints != num_joints or net.num_classes != num_classes:
             raise MotionGenError(
                 f"{p}: evaluator is for {net.num_joints} joints and {net.num_classes} classes, "

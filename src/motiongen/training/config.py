@@ -39,7 +39,8 @@ class TrainConfig:
     seed: int = 0
     log_every: int = 50
     ckpt_every: int = 500
-    eval_every: int = 0  # 0: no periodic evaluation
+    eval_every: int = 0  # 0: no periodic evaluation; else one protocol replication (no MMD) per `eval_every` steps
+    eval_evaluator: str = ""  # the evaluator for it: a shipped name (humanact12, cmu) or a folder/file
     out_dir: str = "runs/default"
     device: str = "auto"  # auto|cpu|cuda
     threads: int = 0  # torch CPU threads; 0 keeps torch's default

@@ -4,17 +4,25 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Callable
 
 import torch
 import torch.distributed as dist
 
+from motiongen.checkpoint import load_trainer_state, load_weights, read_meta
 from motiongen.data import load_dataset
 from motiongen.data.dataset import MotionDataset
 from motiongen.errors import MotionGenError
-from motiongen.training.checkpoint import load_trainer_state, read_meta, resolve_checkpoint
 from motiongen.training.config import RunConfig, build_run_config, load_yaml, merge, parse_overrides
 from motiongen.training.registry import MODEL_CONFIGS, build_model
-from motiongen.training.trainer import CheckpointHook, ProgressHook, Trainer, WindowBatcher, setup_distributed
+from motiongen.training.trainer import (
+    CheckpointHook,
+    EvalHook,
+    ProgressHook,
+    Trainer,
+    WindowBatcher,
+    setup_distributed,
+)
 
 
 def resolve_config(config: str | None, overrides: list[str], resume: str | None) -> RunConfig:
@@ -51,6 +59,34 @@ def expand_path(path: str) -> str:
     return out
 
 
+EVAL_METRICS = ("fid", "accuracy", "diversity", "multimodality")
+
+
+def protocol_eval(cfg: RunConfig, ds: MotionDataset, meta: dict) -> Callable[[torch.nn.Module, int], dict]:
+    """The periodic evaluation: one replication of the protocol (PROTOCOL §3-§4, no MMD) of the
+    model being trained against the training data, seeded by the step. A progress signal for
+    choosing when to stop, not a result to report (that is `motiongen evaluate`, 20 replications)."""
+    from motiongen.api import Generator
+    from motiongen.metrics.evaluator import load_evaluator
+    from motiongen.metrics.protocol import ModelSource, run_protocol
+
+    if not cfg.train.eval_evaluator:
+        raise MotionGenError("train.eval_every needs train.eval_evaluator (humanact12, cmu, or a folder)")
+    ev = load_evaluator(cfg.train.eval_evaluator, ds.skeleton.num_joints, ds.num_classes, ds.skeleton.name)
+
+    def evaluate(model: torch.nn.Module, step: int) -> dict:
+        if not hasattr(model, "sample"):
+            raise MotionGenError(f"train.eval_every: model {cfg.model.name!r} does not generate motions")
+        gen = Generator(model, meta)
+        src = ModelSource("model", lambda labels, length, seed: gen.sample_labels(labels, length, seed))
+        rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, [src], reps=1,
+                            seed=step, with_mmd=False, progress=False)  # fmt: skip
+        model.train()
+        return {k: round(v, 4) for k, (v, _) in rows[1].summary().items() if k in EVAL_METRICS}
+
+    return evaluate
+
+
 def train(
     cfg: RunConfig,
     resume: str | None = None,
@@ -80,11 +116,12 @@ def train(
         hooks.insert(0, ProgressHook(cfg.train.log_every, out / "log.jsonl"))
         if not dist.is_initialized() or dist.get_rank() == 0:
             out.mkdir(parents=True, exist_ok=True)
+    if cfg.train.eval_every:
+        out.mkdir(parents=True, exist_ok=True)
+        hooks.append(EvalHook(cfg.train.eval_every, protocol_eval(cfg, ds, meta), out / "eval.jsonl"))
     trainer = Trainer(model, cfg.train, batcher, meta, hooks + list(extra_hooks or []))
     if resume:
-        from safetensors.torch import load_file
-
-        model.load_state_dict(load_file(str(resolve_checkpoint(resume) / "model.safetensors")), strict=True)
+        load_weights(model, resume)
         trainer.load_state_dict(load_trainer_state(resume))
         if trainer.step >= cfg.train.steps:
             raise MotionGenError(f"{resume}: already at step {trainer.step} of {cfg.train.steps}; raise train.steps")

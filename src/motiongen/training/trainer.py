@@ -21,10 +21,10 @@ import numpy as np
 import torch
 import torch.distributed as dist
 
+from motiongen.checkpoint import save_checkpoint
 from motiongen.data.dataset import MotionDataset
 from motiongen.data.transforms import crop_or_pad, mirror, root_offset
 from motiongen.errors import MotionGenError
-from motiongen.training.checkpoint import save_checkpoint
 from motiongen.training.config import TrainConfig
 
 

@@ -1,5 +1,8 @@
 """Checkpoint directories: config.json + model.safetensors (+ trainer_state.pt to resume).
 
+This module knows the folder layout and nothing about models: building a model from config.json
+is the registry's job (`motiongen.training.registry.load_checkpoint`).
+
 A training run's folder holds `checkpoint/` (replaced whole at each save) beside its logs.
 
 config.json carries everything needed to rebuild the model: the resolved run config, the data
@@ -22,7 +25,7 @@ from safetensors.torch import load_file, save_file
 
 from motiongen.errors import MotionGenError
 
-PRETRAINED = Path(__file__).resolve().parent.parent / "pretrained"
+PRETRAINED = Path(__file__).resolve().parent / "pretrained"
 
 
 def save_checkpoint(
@@ -77,13 +80,9 @@ def read_meta(path: str | Path) -> dict:
         raise MotionGenError(f"{p / 'config.json'}: unreadable ({e})") from None
 
 
-def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, dict]:
-    """Rebuild the model from config.json and load its weights strictly."""
-    from motiongen.training.registry import build_model_from_meta
-
+def load_weights(model: torch.nn.Module, path: str | Path) -> torch.nn.Module:
+    """Load a checkpoint's model.safetensors into `model`, strictly; one-line errors."""
     p = resolve_checkpoint(path)
-    meta = read_meta(p)
-    model = build_model_from_meta(meta, str(p))
     try:
         state = load_file(str(p / "model.safetensors"))
     except (FileNotFoundError, SafetensorError, OSError) as e:
@@ -93,7 +92,7 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, dict]:
     except RuntimeError as e:
         first = str(e).splitlines()[1].strip() if len(str(e).splitlines()) > 1 else str(e)
         raise MotionGenError(f"{p / 'model.safetensors'}: weights do not fit the config ({first})") from None
-    return model.eval(), meta
+    return model
 
 
 def load_trainer_state(path: str | Path) -> dict:
