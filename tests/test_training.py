@@ -38,7 +38,7 @@ def test_a2m_variants_train_save_load_sample(tmp_path, humanact12_dir, variant):
     assert np.array_equal(m1, load_pretrained(tmp_path).sample(["walk", "sit"], num=2, length=10, seed=3))
     assert not np.array_equal(m1, gen.sample(["walk", "sit"], num=2, length=10, seed=4))
     meta = json.loads((tmp_path / "checkpoint" / "config.json").read_text())
-    assert meta["action_names"][1] == "walk" and meta["version"] and meta["run"]["model"]["name"] == "a2m"
+    assert meta["data"]["action_names"][1] == "walk" and meta["version"] and meta["run"]["model"]["name"] == "a2m"
     # an initial pose is honoured as frame 1
     pose = np.random.default_rng(0).normal(size=(24, 3)).astype(np.float32)
     init = gen.sample_labels(np.array([0]), 5, 0, initial_pose=pose)
@@ -131,10 +131,10 @@ def test_two_process_ddp_matches_one_process(tmp_path, humanact12_dir):
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT / "src")}
     common = ["--config", str(TINY / "evaluator.yaml"), f"data.path={humanact12_dir}"]
     torchrun = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2"]
-    subprocess.run([*torchrun, "-m", "motiongen", "train", *common, f"train.out_dir={tmp_path / 'ddp'}"],
-                   check=True, env=env, capture_output=True, timeout=300)  # fmt: skip
-    subprocess.run([sys.executable, "-m", "motiongen", "train", *common, f"train.out_dir={tmp_path / 'one'}"],
-                   check=True, env=env, capture_output=True, timeout=300)  # fmt: skip
+    for cmd, out in [([*torchrun, "-m", "motiongen"], "ddp"), ([sys.executable, "-m", "motiongen"], "one")]:
+        r = subprocess.run([*cmd, "train", *common, f"train.out_dir={tmp_path / out}"],
+                           env=env, capture_output=True, text=True, timeout=300)  # fmt: skip
+        assert r.returncode == 0, f"{out} run failed:\n{r.stderr[-3000:]}"
     a, b = _weights(tmp_path / "ddp"), _weights(tmp_path / "one")
     assert all(torch.allclose(a[k], b[k], atol=1e-5) for k in a)
     logs = [json.loads(line) for line in (tmp_path / "ddp" / "log.jsonl").read_text().splitlines()]

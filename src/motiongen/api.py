@@ -27,7 +27,7 @@ class Generator:
 
     @property
     def action_names(self) -> list[str]:
-        return list(self.meta["action_names"])
+        return list(self.meta["data"]["action_names"])
 
     @property
     def skeleton(self) -> Skeleton:

@@ -140,7 +140,7 @@ def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, 
                 f"{p}: evaluator is for {net.num_joints} joints and {net.num_classes} classes, "
                 f"the data has {num_joints} joints and {num_classes} classes"
             )
-        return LoadedEvaluator(net.eval(), meta["data"]["length"], meta["data"]["scale"], str(p), meta["action_names"])
+        return LoadedEvaluator(net.eval(), meta["data"]["length"], meta["data"]["scale"], str(p), facts["action_names"])
     if p.is_file():
         length, scale = protocol_defaults(skeleton_name)
         return LoadedEvaluator(load_legacy_evaluator(p, num_joints, num_classes), length, scale, str(p))

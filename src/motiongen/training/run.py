@@ -104,12 +104,7 @@ def train(
     batcher = WindowBatcher(
         ds, cfg.data.length, cfg.data.scale, 0.5 if cfg.data.mirror else 0.0, cfg.train.seed, device
     )
-    meta = {
-        "run": cfg.to_dict(),
-        "data": facts,
-        "action_names": ds.action_names,
-        "skeleton": ds.skeleton.name,
-    }
+    meta = {"run": cfg.to_dict(), "data": facts}  # facts carry the label names and the skeleton
     out = Path(cfg.train.out_dir)
     hooks = [CheckpointHook(cfg.train.ckpt_every)]
     if not quiet:
