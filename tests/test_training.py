@@ -94,6 +94,17 @@ def test_resume_continues_exactly(tmp_path, humanact12_dir):
     assert all(torch.allclose(a[k], b[k], atol=1e-6) for k in a)
 
 
+def test_init_from_continues_from_weights(tmp_path, humanact12_dir, cmu_dir):
+    """train.init_from starts from another run's weights (fresh optimiser); other data is refused."""
+    train(_cfg("a2m", tmp_path / "a", humanact12_dir), quiet=True)
+    zero_lr = ["train.lr=0", "train.warmup_steps=0", f"train.init_from={tmp_path / 'a'}"]
+    train(_cfg("a2m", tmp_path / "b", humanact12_dir, *zero_lr), quiet=True)
+    a, b = _weights(tmp_path / "a"), _weights(tmp_path / "b")
+    assert all(torch.equal(a[k], b[k]) for k in a)  # lr 0: the weights are exactly the loaded ones
+    with pytest.raises(MotionGenError, match="init_from.*other"):
+        train(_cfg("a2m", tmp_path / "c", cmu_dir, f"train.init_from={tmp_path / 'a'}"), quiet=True)
+
+
 def test_same_seed_same_result_other_seed_differs(tmp_path, humanact12_dir):
     train(_cfg("a2m", tmp_path / "a", humanact12_dir), quiet=True)
     train(_cfg("a2m", tmp_path / "b", humanact12_dir), quiet=True)

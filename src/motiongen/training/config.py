@@ -41,6 +41,7 @@ class TrainConfig:
     ckpt_every: int = 500
     eval_every: int = 0  # 0: no periodic evaluation; else one protocol replication (no MMD) per `eval_every` steps
     eval_evaluator: str = ""  # the evaluator for it: a shipped name (humanact12, cmu) or a folder/file
+    init_from: str = ""  # start from this checkpoint's weights (a shipped name or a folder), fresh optimiser
     out_dir: str = "runs/default"
     device: str = "auto"  # auto|cpu|cuda
     threads: int = 0  # torch CPU threads; 0 keeps torch's default

@@ -59,6 +59,18 @@ def expand_path(path: str) -> str:
     return out
 
 
+def warm_start(model: torch.nn.Module, init_from: str, facts: dict) -> None:
+    """Load another checkpoint's weights into `model` (same model config, same data layout):
+    training continues from them with a fresh optimiser and schedule, e.g. in a later session."""
+    other = read_meta(init_from)["data"]
+    for key in ("num_joints", "action_names", "skeleton"):
+        if other.get(key) != facts[key]:
+            raise MotionGenError(
+                f"train.init_from {init_from}: trained on other {key.replace('_', ' ')} than this data"
+            )
+    load_weights(model, init_from)
+
+
 EVAL_METRICS = ("fid", "accuracy", "diversity", "multimodality")
 
 
@@ -100,7 +112,10 @@ def train(
     ds = dataset or load_dataset(expand_path(cfg.data.path), cfg.data.format)
     facts = data_facts(ds, cfg)
     torch.manual_seed(cfg.train.seed)  # the initial weights
-    model = build_model(cfg.model, facts).to(device)
+    model = build_model(cfg.model, facts)
+    if cfg.train.init_from and not resume:
+        warm_start(model, cfg.train.init_from, facts)
+    model = model.to(device)
     batcher = WindowBatcher(
         ds, cfg.data.length, cfg.data.scale, 0.5 if cfg.data.mirror else 0.0, cfg.train.seed, device
     )
