@@ -93,7 +93,6 @@ def protocol_eval(cfg: RunConfig, ds: MotionDataset, meta: dict) -> Callable[[to
         src = ModelSource("model", lambda labels, length, seed: gen.sample_labels(labels, length, seed))
         rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, [src], reps=1,
                             seed=step, with_mmd=False, progress=False)  # fmt: skip
-        model.train()
         return {k: round(v, 4) for k, (v, _) in rows[1].summary().items() if k in EVAL_METRICS}
 
     return evaluate
