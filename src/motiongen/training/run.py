@@ -135,4 +135,7 @@ def train(
         if trainer.step >= cfg.train.steps:
             raise MotionGenError(f"{resume}: already at step {trainer.step} of {cfg.train.steps}; raise train.steps")
     trainer.fit()
+    if dist.is_initialized():  # leave the process group cleanly: gloo threads alive at exit abort the process
+        dist.barrier()
+        dist.destroy_process_group()
     return trainer
