@@ -87,8 +87,6 @@ def protocol_eval(cfg: RunConfig, ds: MotionDataset, meta: dict) -> Callable[[to
     ev = load_evaluator(cfg.train.eval_evaluator, ds.skeleton.num_joints, ds.num_classes, ds.skeleton.name)
 
     def evaluate(model: torch.nn.Module, step: int) -> dict:
-        if not hasattr(model, "sample"):
-            raise MotionGenError(f"train.eval_every: model {cfg.model.name!r} does not generate motions")
         gen = Generator(model, meta)
         src = ModelSource("model", lambda labels, length, seed: gen.sample_labels(labels, length, seed))
         rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, [src], reps=1,
@@ -120,13 +118,14 @@ def train(
     )
     meta = {"run": cfg.to_dict(), "data": facts}  # facts carry the label names and the skeleton
     out = Path(cfg.train.out_dir)
+    if not dist.is_initialized() or dist.get_rank() == 0:
+        out.mkdir(parents=True, exist_ok=True)
     hooks = [CheckpointHook(cfg.train.ckpt_every)]
     if not quiet:
         hooks.insert(0, ProgressHook(cfg.train.log_every, out / "log.jsonl"))
-        if not dist.is_initialized() or dist.get_rank() == 0:
-            out.mkdir(parents=True, exist_ok=True)
     if cfg.train.eval_every:
-        out.mkdir(parents=True, exist_ok=True)
+        if not hasattr(model, "sample"):
+            raise MotionGenError(f"train.eval_every: model {cfg.model.name!r} does not generate motions")
         hooks.append(EvalHook(cfg.train.eval_every, protocol_eval(cfg, ds, meta), out / "eval.jsonl"))
     trainer = Trainer(model, cfg.train, batcher, meta, hooks + list(extra_hooks or []))
     if resume:
