@@ -1,5 +1,6 @@
-# The shipped HumanAct12 model (`--checkpoint humanact12`): Action2Motion + initial pose generator
-# + GCN decoder, the ablation's "both" row trained 10x longer. On a 2-core CPU:
+# Stage 1 of the shipped HumanAct12 model (`--checkpoint humanact12`; stage 2 is
+# humanact12_stage2.yaml): Action2Motion + initial pose generator + GCN decoder, the ablation's
+# "both" row trained 10x longer. On a 2-core CPU:
 #   torchrun --standalone --nproc_per_node 2 -m motiongen train --config configs/humanact12_shipped.yaml
 # (2 processes x 1 thread, global batch 128; one process trains the same recipe, ~15% slower).
 # docs/training.md says how the shipped weights themselves were made (a run resumed once).
