@@ -101,8 +101,13 @@ def test_init_from_continues_from_weights(tmp_path, humanact12_dir, cmu_dir):
     train(_cfg("a2m", tmp_path / "b", humanact12_dir, *zero_lr), quiet=True)
     a, b = _weights(tmp_path / "a"), _weights(tmp_path / "b")
     assert all(torch.equal(a[k], b[k]) for k in a)  # lr 0: the weights are exactly the loaded ones
+    train(_cfg("a2m", tmp_path / "c", humanact12_dir, f"train.init_from={tmp_path / 'b'}"), quiet=True)
+    meta_a, meta_c = (json.loads((tmp_path / x / "checkpoint" / "config.json").read_text()) for x in "ac")
+    assert "parent" not in meta_a  # config.json carries the whole chain of warm starts
+    assert meta_c["parent"]["run"]["train"]["lr"] == 0 and meta_c["parent"]["parent"]["run"] == meta_a["run"]
+    assert meta_c["parent"]["parent"]["step"] == meta_a["step"]
     with pytest.raises(MotionGenError, match="init_from.*other"):
-        train(_cfg("a2m", tmp_path / "c", cmu_dir, f"train.init_from={tmp_path / 'a'}"), quiet=True)
+        train(_cfg("a2m", tmp_path / "d", cmu_dir, f"train.init_from={tmp_path / 'a'}"), quiet=True)
 
 
 def test_same_seed_same_result_other_seed_differs(tmp_path, humanact12_dir):

@@ -59,16 +59,19 @@ def expand_path(path: str) -> str:
     return out
 
 
-def warm_start(model: torch.nn.Module, init_from: str, facts: dict) -> None:
+def warm_start(model: torch.nn.Module, init_from: str, facts: dict) -> dict:
     """Load another checkpoint's weights into `model` (same model config, same data layout):
-    training continues from them with a fresh optimiser and schedule, e.g. in a later session."""
-    other = read_meta(init_from)["data"]
+    training continues from them with a fresh optimiser and schedule, e.g. in a later session.
+    Returns what config.json records as `parent`: that checkpoint's run config, step and parent."""
+    parent = read_meta(init_from)
     for key in ("num_joints", "action_names", "skeleton"):
-        if other.get(key) != facts[key]:
+        if parent["data"].get(key) != facts[key]:
             raise MotionGenError(
                 f"train.init_from {init_from}: trained on other {key.replace('_', ' ')} than this data"
             )
     load_weights(model, init_from)
+    lineage = {"checkpoint": str(init_from), "step": parent.get("step"), "run": parent["run"]}
+    return {**lineage, **({"parent": parent["parent"]} if "parent" in parent else {})}
 
 
 EVAL_METRICS = ("fid", "accuracy", "diversity", "multimodality")
@@ -110,13 +113,17 @@ def train(
     facts = data_facts(ds, cfg)
     torch.manual_seed(cfg.train.seed)  # the initial weights
     model = build_model(cfg.model, facts)
-    if cfg.train.init_from and not resume:
-        warm_start(model, cfg.train.init_from, facts)
+    meta = {"run": cfg.to_dict(), "data": facts}  # facts carry the label names and the skeleton
+    if resume:  # a resumed warm start keeps its lineage
+        parent = read_meta(resume).get("parent")
+    else:
+        parent = warm_start(model, cfg.train.init_from, facts) if cfg.train.init_from else None
+    if parent:
+        meta["parent"] = parent
     model = model.to(device)
     batcher = WindowBatcher(
         ds, cfg.data.length, cfg.data.scale, 0.5 if cfg.data.mirror else 0.0, cfg.train.seed, device
     )
-    meta = {"run": cfg.to_dict(), "data": facts}  # facts carry the label names and the skeleton
     out = Path(cfg.train.out_dir)
     if not dist.is_initialized() or dist.get_rank() == 0:
         out.mkdir(parents=True, exist_ok=True)
