@@ -106,6 +106,9 @@ def test_init_from_continues_from_weights(tmp_path, humanact12_dir, cmu_dir):
     assert "parent" not in meta_a  # config.json carries the whole chain of warm starts
     assert meta_c["parent"]["run"]["train"]["lr"] == 0 and meta_c["parent"]["parent"]["run"] == meta_a["run"]
     assert meta_c["parent"]["parent"]["step"] == meta_a["step"]
+    more = resolve_config(None, [f"train.steps={meta_c['step'] + 2}"], str(tmp_path / "c"))
+    train(more, resume=str(tmp_path / "c"), quiet=True)  # a resumed warm start keeps its parent
+    assert json.loads((tmp_path / "c" / "checkpoint" / "config.json").read_text())["parent"] == meta_c["parent"]
     with pytest.raises(MotionGenError, match="init_from.*other"):
         train(_cfg("a2m", tmp_path / "d", cmu_dir, f"train.init_from={tmp_path / 'a'}"), quiet=True)
 
