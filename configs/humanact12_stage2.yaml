@@ -13,8 +13,6 @@ train:
   lr: 2.0e-4
   warmup_steps: 100
   seed: 1
-  log_every: 100
-  ckpt_every: 500
   eval_every: 1000
   eval_evaluator: humanact12
   init_from: runs/humanact12_stage1

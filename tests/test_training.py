@@ -161,7 +161,7 @@ def test_two_process_ddp_matches_one_process(tmp_path, humanact12_dir):
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "configs").rglob("*.yaml")), ids=lambda p: p.name)
-def test_every_shipped_config_resolves(path):
+def test_every_config_resolves(path):
     """Each config under configs/ (and the chain of `base:` files it names) is a valid run config."""
     cfg = resolve_config(str(path), [], None)
     assert cfg.train.steps > 0 and cfg.model.name in ("a2m", "evaluator")

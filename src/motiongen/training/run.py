@@ -63,15 +63,17 @@ def warm_start(model: torch.nn.Module, init_from: str, facts: dict) -> dict:
     """Load another checkpoint's weights into `model` (same model config, same data layout):
     training continues from them with a fresh optimiser and schedule, e.g. in a later session.
     Returns what config.json records as `parent`: that checkpoint's run config, step and parent."""
-    parent = read_meta(init_from)
+    other = read_meta(init_from)
     for key in ("num_joints", "action_names", "skeleton"):
-        if parent["data"].get(key) != facts[key]:
+        if other["data"].get(key) != facts[key]:
             raise MotionGenError(
                 f"train.init_from {init_from}: trained on other {key.replace('_', ' ')} than this data"
             )
     load_weights(model, init_from)
-    lineage = {"checkpoint": str(init_from), "step": parent.get("step"), "run": parent["run"]}
-    return {**lineage, **({"parent": parent["parent"]} if "parent" in parent else {})}
+    parent = {"checkpoint": str(init_from), "step": other.get("step"), "run": other["run"]}
+    if "parent" in other:
+        parent["parent"] = other["parent"]
+    return parent
 
 
 EVAL_METRICS = ("fid", "accuracy", "diversity", "multimodality")
