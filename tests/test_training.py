@@ -122,6 +122,12 @@ def test_same_seed_same_result_other_seed_differs(tmp_path, humanact12_dir):
     assert not all(torch.equal(a[k], c[k]) for k in a)
 
 
+def test_optimiser_settings_come_from_the_config(tmp_path, humanact12_dir):
+    trainer = train(_cfg("a2m", tmp_path, humanact12_dir, "train.eps=1e-10", "train.weight_decay=1e-5"), quiet=True)
+    group = trainer.optimizer.param_groups[0]
+    assert group["eps"] == 1e-10 and group["weight_decay"] == 1e-5
+
+
 def test_config_errors(tmp_path, humanact12_dir):
     with pytest.raises(MotionGenError, match="unknown key.*hiden"):
         _cfg("a2m", tmp_path, humanact12_dir, "model.hiden=3")

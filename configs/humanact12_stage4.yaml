@@ -1,0 +1,9 @@
+# Stage 4 of the HumanAct12 model: 8,000 more steps from the stage-3 weights
+# (humanact12_stage3.yaml) at lr 1e-4 (cosine to 0), KL weight 1e-3.
+#   motiongen train --config configs/humanact12_stage4.yaml          (1 process x 1 thread, ~75 min)
+base: humanact12_stage3.yaml
+train:
+  steps: 8000
+  seed: 3
+  init_from: runs/humanact12_stage3
+  out_dir: runs/humanact12_stage4
