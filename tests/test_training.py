@@ -45,6 +45,25 @@ def test_a2m_variants_train_save_load_sample(tmp_path, humanact12_dir, variant):
     assert np.allclose(init[0, 0], pose, atol=1e-6)
 
 
+def test_lie_representation_trains_and_samples_rigid_skeletons(tmp_path, humanact12_dir):
+    """Action2Motion's Lie-algebra variant: rotations + root, FK at generation, so bones are rigid."""
+    lie = ["model.representation=lie", "model.decoder=gcn", "model.initial_pose_generator=true"]
+    t = train(_cfg("a2m", tmp_path, humanact12_dir, *lie), quiet=True)
+    assert np.isfinite([h["loss"] for h in t.history]).all()
+    gen = load_pretrained(tmp_path)
+    assert gen.model.pose_dim == 3 + 24 * 3
+    m = gen.sample(["walk", "sit"], num=2, length=10, seed=3)
+    assert m.shape == (4, 10, 24, 3) and np.isfinite(m).all()
+    bones = np.stack([np.linalg.norm(m[..., c, :] - m[..., p, :], axis=-1) for p, c in gen.skeleton.bones], -1)
+    assert np.allclose(bones, np.array(gen.skeleton.bone_lengths)[[c for _, c in gen.skeleton.bones]], atol=1e-5)
+    # a pose on the skeleton survives encode -> decode, so an initial pose is honoured as frame 1
+    clip = torch.as_tensor(np.load(next(humanact12_dir.glob("*.npy"))), dtype=torch.float32)[:5]
+    pose = gen.model.decode(gen.model.encode(clip))
+    assert torch.allclose(gen.model.decode(gen.model.encode(pose)), pose, atol=1e-5)
+    init = gen.sample_labels(np.array([0]), 5, 0, initial_pose=pose[2].numpy())
+    assert np.allclose(init[0, 0], pose[2].numpy(), atol=1e-5)
+
+
 def test_periodic_evaluation_logs_protocol_metrics(tmp_path, humanact12_dir):
     """train.eval_every runs one protocol replication against the given evaluator and logs it."""
     from motiongen.metrics.evaluator import EvaluatorConfig, MotionEvaluator

@@ -15,6 +15,11 @@ Extension options:
 - `decoder: gcn`: the decoder's FC output becomes per-joint node features, then 3 graph
   convolutions over the skeleton (normalised adjacency with self-loops), then a linear head with
   separate weights for each joint.
+
+`representation: lie` is Action2Motion's Lie-algebra variant: a pose is the root's position and
+every joint's local rotation as an axis-angle vector, found by inverse kinematics on the skeleton's
+rest pose; the reconstruction loss weighs the root trajectory by `root_weight` (0.8 as published),
+and generated poses go through forward kinematics with the skeleton's bone lengths (rigid bones).
 """
 
 from __future__ import annotations
@@ -23,10 +28,12 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import roma
 import torch
 from torch import nn
 
 from motiongen.skeleton import Skeleton
+from motiongen.skeleton.kinematics import forward_kinematics, inverse_kinematics
 
 
 @dataclass
@@ -44,6 +51,8 @@ class A2MConfig:
     initial_kl_weight: float = 1e-4
     decoder: Literal["fc", "gcn"] = "fc"
     gcn_features: int = 32
+    representation: Literal["positions", "lie"] = "positions"
+    root_weight: float = 0.8  # lie only: weight of the root trajectory's reconstruction term
 
 
 class GaussianGRU(nn.Module):
@@ -79,9 +88,12 @@ class GraphConv(nn.Module):
 
 
 class GCNHead(nn.Module):
-    """hidden -> per-joint node features -> 3 graph convolutions -> per-joint linear head -> (B, J*3)."""
+    """hidden -> per-joint node features -> 3 graph convolutions -> per-joint linear head -> (B, J*3).
 
-    def __init__(self, hidden: int, adjacency: np.ndarray, features: int, layers: int = 3):
+    `root_translation`: a linear head on the hidden state adds the root's position in front (lie).
+    """
+
+    def __init__(self, hidden: int, adjacency: np.ndarray, features: int, layers: int = 3, root_translation=False):
         super().__init__()
         J = len(adjacency)
         self.J, self.F = J, features
@@ -89,13 +101,14 @@ class GCNHead(nn.Module):
         self.convs = nn.ModuleList(GraphConv(adjacency, features, features) for _ in range(layers))
         self.head_weight = nn.Parameter(torch.randn(J, features, 3) / np.sqrt(features))
         self.head_bias = nn.Parameter(torch.zeros(J, 3))
+        self.root = nn.Linear(hidden, 3) if root_translation else None
 
-    def forward(self, h: torch.Tensor) -> torch.Tensor:  # (..., H) -> (..., J*3)
+    def forward(self, h: torch.Tensor) -> torch.Tensor:  # (..., H) -> (..., J*3), or (..., 3 + J*3)
         x = self.embed(h).unflatten(-1, (self.J, self.F))  # (..., J, F)
         for conv in self.convs:
             x = torch.nn.functional.leaky_relu(conv(x), 0.2) + x
-        out = torch.einsum("...jf,jfc->...jc", x, self.head_weight) + self.head_bias
-        return out.flatten(-2)
+        out = (torch.einsum("...jf,jfc->...jc", x, self.head_weight) + self.head_bias).flatten(-2)
+        return out if self.root is None else torch.cat([self.root(h), out], -1)
 
 
 class Decoder(nn.Module):
@@ -126,15 +139,44 @@ class ActionToMotion(nn.Module):
     def __init__(self, cfg: A2MConfig, num_joints: int, num_classes: int, skeleton: Skeleton):
         super().__init__()
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
-        D, C, H, Z = num_joints * 3, num_classes + int(cfg.time_counter), cfg.hidden, cfg.latent
+        lie = cfg.representation == "lie"
+        D = num_joints * 3 + 3 * lie  # lie: root position + one axis-angle per joint
+        C, H, Z = num_classes + int(cfg.time_counter), cfg.hidden, cfg.latent
         self.pose_dim, self.cond_dim = D, C
+        if lie:
+            self.parents = skeleton.parents
+            self.register_buffer("offsets", torch.tensor(skeleton.offsets, dtype=torch.float32), persistent=False)
         self.posterior = GaussianGRU(D + C, H, Z, cfg.posterior_layers)
         self.prior = GaussianGRU(D + C, H, Z, cfg.prior_layers)
-        head = GCNHead(H, skeleton.adjacency(), cfg.gcn_features) if cfg.decoder == "gcn" else None
+        head = None
+        if cfg.decoder == "gcn":
+            head = GCNHead(H, skeleton.adjacency(), cfg.gcn_features, root_translation=lie)
         self.decoder = Decoder(D + C + Z, H, cfg.decoder_layers, D, head)
         if cfg.initial_pose_generator:
             self.init_encoder = _mlp(D + num_classes, H, 2 * Z)
             self.init_decoder = _mlp(Z + num_classes, H, D)
+
+    # ---- pose representation -------------------------------------------------------------------
+    def encode(self, motion: torch.Tensor) -> torch.Tensor:
+        """Joint positions (..., J, 3) -> the model's pose vectors (..., D)."""
+        if self.config.representation == "positions":
+            return motion.flatten(-2)
+        with torch.no_grad():  # targets only: the loss is on the Lie parameters
+            root, local = inverse_kinematics(motion, self.offsets, self.parents)
+            return torch.cat([root, roma.rotmat_to_rotvec(local).flatten(-2)], -1)
+
+    def decode(self, pose: torch.Tensor) -> torch.Tensor:
+        """The model's pose vectors (..., D) -> joint positions (..., J, 3)."""
+        if self.config.representation == "positions":
+            return pose.unflatten(-1, (self.num_joints, 3))
+        local = roma.rotvec_to_rotmat(pose[..., 3:].unflatten(-1, (self.num_joints, 3)))
+        return forward_kinematics(pose[..., :3], local, self.offsets, self.parents)
+
+    def _recon(self, pred: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+        if self.config.representation == "positions":
+            return ((pred - x) ** 2).mean()
+        root = ((pred[..., :3] - x[..., :3]) ** 2).mean()
+        return ((pred[..., 3:] - x[..., 3:]) ** 2).mean() + self.config.root_weight * root
 
     # ---- helpers -------------------------------------------------------------------------------
     def _conditions(self, action_vec: torch.Tensor, T: int) -> torch.Tensor:
@@ -158,7 +200,7 @@ class ActionToMotion(nn.Module):
         z0 = mu0 + torch.randn_like(mu0) * (0.5 * logvar0).exp()
         prev = self.init_decoder(torch.cat([z0, a], -1))
         kl0 = gaussian_kl(mu0, logvar0, torch.zeros_like(mu0), torch.zeros_like(logvar0)).mean()
-        return prev, {"init_recon": ((prev - x0) ** 2).mean(), "init_kl": self.config.initial_kl_weight * kl0}
+        return prev, {"init_recon": self._recon(prev, x0), "init_kl": self.config.initial_kl_weight * kl0}
 
     # ---- training ------------------------------------------------------------------------------
     def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
@@ -169,7 +211,7 @@ class ActionToMotion(nn.Module):
         they go frame by frame.
         """
         cfg = self.config
-        x = batch["motion"].flatten(2)  # (B, T, D)
+        x = self.encode(batch["motion"])  # (B, T, D)
         B, T, _ = x.shape
         a = self._one_hot(batch["action"])
         c = self._conditions(a, T)
@@ -191,7 +233,7 @@ class ActionToMotion(nn.Module):
                 logvars.append(lv)
             pred, mu_p, logvar_p = torch.cat(preds, 1), torch.cat(mus, 1), torch.cat(logvars, 1)
         kl = gaussian_kl(mu, logvar, mu_p, logvar_p).mean()  # per frame, summed over z, mean over B, T
-        terms["recon"] = ((pred - x) ** 2).mean()
+        terms["recon"] = self._recon(pred, x)
         terms["kl"] = cfg.kl_weight * kl
         terms["_kl_raw"] = kl.detach()
         return terms
@@ -234,6 +276,6 @@ class ActionToMotion(nn.Module):
             z = mu_p + eps[:, t : t + 1] * (0.5 * logvar_p).exp()
             prev, hd = self.decoder(torch.cat([prev, c[:, t : t + 1], z], -1), hd)
             if t == 0 and initial_pose is not None:
-                prev = initial_pose.to(dev).float().reshape(B, 1, self.pose_dim)
+                prev = self.encode(initial_pose.to(dev).float())[:, None]
             frames.append(prev)
-        return torch.cat(frames, 1).view(B, length, self.num_joints, 3)
+        return self.decode(torch.cat(frames, 1))

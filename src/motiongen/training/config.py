@@ -33,7 +33,7 @@ class TrainConfig:
     lr: float = 2e-4
     weight_decay: float = 0.0
     betas: tuple[float, float] = (0.9, 0.999)
-    eps: float = 1e-8  # Adam's eps; our losses are means over frames, so gradients are ~T times smaller than summed ones
+    eps: float = 1e-8  # Adam's eps (our losses are means over frames, not sums)
     grad_clip: float = 1.0  # max gradient norm; 0 disables
     schedule: Literal["constant", "cosine", "step"] = "constant"
     warmup_steps: int = 0
