@@ -1,4 +1,4 @@
-# Stage 3 of the shipped HumanAct12 model (`--checkpoint humanact12`): 4,000 more steps from the
+# Stage 3 of the shipped HumanAct12 model (stage 4 follows): 4,000 more steps from the
 # stage-2 weights (humanact12_stage2.yaml) at half stage 2's learning rate (1e-4, cosine to 0),
 # same KL weight (1e-3).
 #   motiongen train --config configs/humanact12_stage3.yaml          (1 process x 1 thread, ~40 min)

@@ -1,6 +1,7 @@
-# Stage 4 of the HumanAct12 model: 8,000 more steps from the stage-3 weights
-# (humanact12_stage3.yaml) at lr 1e-4 (cosine to 0), KL weight 1e-3.
-#   motiongen train --config configs/humanact12_stage4.yaml          (1 process x 1 thread, ~75 min)
+# Stage 4, the last, of the shipped HumanAct12 model (`--checkpoint humanact12`): 8,000 more
+# steps from the stage-3 weights (humanact12_stage3.yaml) at lr 1e-4 (cosine to 0), KL 1e-3.
+#   motiongen train --config configs/humanact12_stage4.yaml          (1 process x 1 thread, ~80 min)
+# The shipped weights were made with train.init_from=humanact12, which then held stage 3's weights.
 base: humanact12_stage3.yaml
 train:
   steps: 8000
