@@ -3,7 +3,7 @@
 # position + per-joint axis-angle rotations (root trajectory weight 0.8) and the KL weight is the
 # one Action2Motion published for this variant (1e-3). Generation decodes through FK with the
 # skeleton's median bone lengths, so bones are rigid. An exploratory run, not the shipped model.
-#   motiongen train --config configs/humanact12_lie.yaml          (1 process x 1 thread, ~45 min)
+#   motiongen train --config configs/humanact12_lie.yaml          (1 process x 1 thread, ~55 min)
 base: humanact12_stage1.yaml
 model:
   representation: lie
