@@ -93,7 +93,9 @@ class GCNHead(nn.Module):
     `root_translation`: a linear head on the hidden state adds the root's position in front (lie).
     """
 
-    def __init__(self, hidden: int, adjacency: np.ndarray, features: int, layers: int = 3, root_translation=False):
+    def __init__(
+        self, hidden: int, adjacency: np.ndarray, features: int, layers: int = 3, root_translation: bool = False
+    ):
         super().__init__()
         J = len(adjacency)
         self.J, self.F = J, features
