@@ -21,7 +21,7 @@ from common import RESULTS, data_root  # noqa: E402
 from motiongen.cli import main as cli  # noqa: E402
 from motiongen.data import load_dataset, save_motions  # noqa: E402
 from motiongen.data.transforms import crop_or_pad  # noqa: E402
-from motiongen.models.a2m import A2MConfig, ActionToMotion  # noqa: E402
+from motiongen.skeleton.kinematics import lie_to_positions, positions_to_lie  # noqa: E402
 
 RUNS = ["a2m_humanact12", "a2m_ipg_humanact12", "a2m_gcn_humanact12", "a2m_ipg_gcn_humanact12"]
 
@@ -40,9 +40,10 @@ def main() -> None:
     ds = load_dataset(data)
     rng = np.random.default_rng(1234)
     real = np.stack([crop_or_pad(c, 60, rng) for c in ds.clips])
-    lie = ActionToMotion(A2MConfig(representation="lie"), ds.skeleton.num_joints, len(ds.action_names), ds.skeleton)
-    x = torch.as_tensor(real - real[:, :1, ds.skeleton.root : ds.skeleton.root + 1], dtype=torch.float32)
-    real_lie = lie.decode(lie.encode(x)).numpy()
+    sk = ds.skeleton
+    x = torch.as_tensor(real - real[:, :1, sk.root : sk.root + 1], dtype=torch.float32)
+    offsets = torch.as_tensor(sk.offsets, dtype=torch.float32)  # what model.representation=lie uses
+    real_lie = lie_to_positions(positions_to_lie(x, offsets, sk.parents), offsets, sk.parents).numpy()
     with tempfile.TemporaryDirectory() as d:
         real_f, lie_f = Path(d) / "real_clips.npz", Path(d) / "real_clips_through_lie.npz"
         frozen_f = Path(d) / "frozen_first_pose.npz"

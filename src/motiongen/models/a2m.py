@@ -28,12 +28,11 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import roma
 import torch
 from torch import nn
 
 from motiongen.skeleton import Skeleton
-from motiongen.skeleton.kinematics import forward_kinematics, inverse_kinematics
+from motiongen.skeleton.kinematics import lie_to_positions, positions_to_lie
 
 
 @dataclass
@@ -164,15 +163,13 @@ class ActionToMotion(nn.Module):
         if self.config.representation == "positions":
             return motion.flatten(-2)
         with torch.no_grad():  # targets only: the loss is on the Lie parameters
-            root, local = inverse_kinematics(motion, self.offsets, self.parents)
-            return torch.cat([root, roma.rotmat_to_rotvec(local).flatten(-2)], -1)
+            return positions_to_lie(motion, self.offsets, self.parents)
 
     def decode(self, pose: torch.Tensor) -> torch.Tensor:
         """The model's pose vectors (..., D) -> joint positions (..., J, 3)."""
         if self.config.representation == "positions":
             return pose.unflatten(-1, (self.num_joints, 3))
-        local = roma.rotvec_to_rotmat(pose[..., 3:].unflatten(-1, (self.num_joints, 3)))
-        return forward_kinematics(pose[..., :3], local, self.offsets, self.parents)
+        return lie_to_positions(pose, self.offsets, self.parents)
 
     def _recon(self, pred: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
         if self.config.representation == "positions":

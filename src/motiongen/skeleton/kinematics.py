@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
+import roma
 import torch
 
 from motiongen.skeleton.skeleton import Skeleton
@@ -139,6 +140,19 @@ def skeleton_fk(skeleton: Skeleton, root_translation: torch.Tensor, local_rotati
 
 def skeleton_ik(skeleton: Skeleton, positions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     return inverse_kinematics(positions, torch.as_tensor(skeleton.offsets), skeleton.parents)
+
+
+def positions_to_lie(positions: torch.Tensor, offsets: torch.Tensor, parents: Sequence[int]) -> torch.Tensor:
+    """Joint positions (..., J, 3) -> Lie-algebra pose vectors (..., 3 + 3J): the root position, then
+    each joint's local rotation as an axis-angle vector (IK on `offsets`)."""
+    root, local = inverse_kinematics(positions, offsets, parents)
+    return torch.cat([root, roma.rotmat_to_rotvec(local).flatten(-2)], -1)
+
+
+def lie_to_positions(pose: torch.Tensor, offsets: torch.Tensor, parents: Sequence[int]) -> torch.Tensor:
+    """Lie-algebra pose vectors (..., 3 + 3J) -> joint positions (..., J, 3) by FK on `offsets`."""
+    local = roma.rotvec_to_rotmat(pose[..., 3:].unflatten(-1, (len(parents), 3)))
+    return forward_kinematics(pose[..., :3], local, offsets, parents)
 
 
 def fit_rest_offsets(positions: torch.Tensor, skeleton: Skeleton) -> torch.Tensor:
