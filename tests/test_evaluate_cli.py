@@ -38,6 +38,12 @@ def test_evaluate_writes_table(setup, capsys):
     assert [r["name"] for r in table["rows"]] == ["Real data", "good"]
     assert len(table["rows"][1]["replications"]["fid"]) == 2
     assert (tmp / "t.md").read_text().count("|") > 20
+    # per-class accuracy pools the replications: each class asked for 2 x its count
+    good = table["rows"][1]
+    assert list(good["class_accuracy"]) == list(ds.action_names)
+    assert np.asarray(good["confusion"]).sum(1).tolist() == (2 * ds.class_counts()).tolist()
+    assert np.isclose(np.trace(good["confusion"]) / np.sum(good["confusion"]), good["summary"]["accuracy"][0])
+    assert "Per-class accuracy" in (tmp / "t.md").read_text()
 
 
 @pytest.mark.parametrize(

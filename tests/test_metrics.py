@@ -35,6 +35,10 @@ def test_fid_singular_covariance_is_finite():
 def test_accuracy_diversity_multimodality():
     logits = np.eye(3)[[0, 1, 2, 2]]
     assert core.accuracy(logits, np.array([0, 1, 2, 1]), 3) == 0.75
+    conf = core.confusion_matrix(logits, np.array([0, 1, 2, 1]), 4)
+    assert conf[1].tolist() == [0, 1, 1, 0] and conf.sum() == 4
+    np.testing.assert_array_equal(core.class_accuracy(conf)[:3], [1.0, 0.5, 1.0])
+    assert np.isnan(core.class_accuracy(conf)[3])  # class 3 was never asked for
     rng = np.random.default_rng(0)
     same = np.ones((10, 30))
     assert core.diversity(same, rng) == 0

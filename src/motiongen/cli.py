@@ -157,7 +157,8 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
     print(format_markdown(rows, title))
     if args.out:
-        info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed}
+        info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed,
+                "action_names": list(ds.action_names)}  # fmt: skip
         js, md = write_results(rows, args.out, info)
         print(f"wrote {js} and {md}")
 

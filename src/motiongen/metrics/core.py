@@ -9,11 +9,23 @@ import torch
 from scipy import linalg
 
 
+def confusion_matrix(logits: np.ndarray, labels: np.ndarray, num_classes: int) -> np.ndarray:
+    """Counts (C, C): row = the label asked for, column = the evaluator's argmax class."""
+    conf = np.zeros((num_classes, num_classes), dtype=np.int64)
+    np.add.at(conf, (labels, logits.argmax(-1)), 1)
+    return conf
+
+
 def accuracy(logits: np.ndarray, labels: np.ndarray, num_classes: int) -> float:
     """Confusion-matrix trace over its sum: the fraction of argmax(logits) == label."""
-    conf = np.zeros((num_classes, num_classes))
-    np.add.at(conf, (labels, logits.argmax(-1)), 1)
+    conf = confusion_matrix(logits, labels, num_classes)
     return float(np.trace(conf) / conf.sum())
+
+
+def class_accuracy(conf: np.ndarray) -> np.ndarray:
+    """Per-class accuracy (recall) from a confusion matrix; NaN for a class never asked for."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.diag(conf) / conf.sum(1)
 
 
 def fid(feats_a: np.ndarray, feats_b: np.ndarray) -> float:

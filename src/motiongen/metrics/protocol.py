@@ -85,10 +85,13 @@ class ModelSource:
 class RowResult:
     name: str
     values: dict[str, list[float]] = field(default_factory=dict)
+    confusion: np.ndarray | None = None  # (C, C) counts summed over replications
 
-    def add(self, metrics: dict[str, float]) -> None:
+    def add(self, metrics: dict[str, float], confusion: np.ndarray | None = None) -> None:
         for k, v in metrics.items():
             self.values.setdefault(k, []).append(v)
+        if confusion is not None:
+            self.confusion = confusion if self.confusion is None else self.confusion + confusion
 
     def summary(self) -> dict[str, tuple[float, float]]:
         """mean and the 95% interval 1.96 std / sqrt(reps) of each metric (PROTOCOL §4)."""
@@ -153,7 +156,8 @@ def run_protocol(
         gt = prepare_batch(clips, L, rng, scale, root)  # the second, independently windowed pass
         gt_feats, gt_logits = evaluator.net.embed(gt)
         metrics = _set_metrics(gt_feats, gt_logits, labels, gt, real_feats, real, labels, num_classes, rng, with_mmd)
-        rows[0].add({**metrics, **physical_measures(gt, skeleton, scale, fps)})
+        conf = core.confusion_matrix(gt_logits, labels, num_classes)
+        rows[0].add({**metrics, **physical_measures(gt, skeleton, scale, fps)}, conf)
         bar.update(1)
         for src, row in zip(sources, rows[1:]):
             motions, gen_labels = src.draw(counts, L, rng)
@@ -162,7 +166,8 @@ def run_protocol(
                 raise MotionGenError(f"{src.name}: generated motions contain NaN or Inf")
             feats, logits = evaluator.net.embed(gen)
             metrics = _set_metrics(feats, logits, gen_labels, gen, real_feats, real, labels, num_classes, rng, with_mmd)
-            row.add({**metrics, **physical_measures(gen, skeleton, scale, fps)})
+            conf = core.confusion_matrix(logits, gen_labels, num_classes)
+            row.add({**metrics, **physical_measures(gen, skeleton, scale, fps)}, conf)
             bar.update(1)
     bar.close()
     return rows
@@ -179,13 +184,32 @@ def format_markdown(rows: list[RowResult], title: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
+def format_class_accuracy(rows: list[RowResult], action_names: list[str]) -> str:
+    """Per-class accuracy over all replications pooled: which actions a model gets wrong."""
+    lines = ["| Method | " + " | ".join(action_names) + " |", "|---|" + "---|" * len(action_names)]
+    for row in rows:
+        if row.confusion is not None:
+            lines.append(f"| {row.name} | " + " | ".join(f"{a:.3f}" for a in core.class_accuracy(row.confusion)) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def write_results(rows: list[RowResult], out_prefix: str | Path, info: dict) -> tuple[Path, Path]:
     out_prefix = Path(out_prefix)
-    data = {
-        **info,
-        "rows": [{"name": r.name, "summary": r.summary(), "replications": r.values} for r in rows],
-    }
+    names = info.get("action_names")
+
+    def row_record(r: RowResult) -> dict:
+        out = {"name": r.name, "summary": r.summary(), "replications": r.values}
+        if r.confusion is not None:
+            acc = [None if np.isnan(a) else float(a) for a in core.class_accuracy(r.confusion)]
+            out["class_accuracy"] = dict(zip(names, acc)) if names else acc
+            out["confusion"] = r.confusion.tolist()
+        return out
+
+    data = {**info, "rows": [row_record(r) for r in rows]}
+    text = format_markdown(rows, info.get("title", ""))
+    if names and rows[0].confusion is not None:
+        text += "\nPer-class accuracy, all replications pooled:\n\n" + format_class_accuracy(rows, names)
     js, md = out_prefix.with_suffix(".json"), out_prefix.with_suffix(".md")
     atomic_write(js, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=1)))
-    atomic_write(md, lambda tmp: Path(tmp).write_text(format_markdown(rows, info.get("title", ""))))
+    atomic_write(md, lambda tmp: Path(tmp).write_text(text))
     return js, md
