@@ -46,6 +46,18 @@ def test_evaluate_writes_table(setup, capsys):
     assert "Per-class accuracy" in (tmp / "t.md").read_text()
 
 
+def test_evaluate_takes_repeated_flags_and_names_rows_apart(setup, capsys):
+    tmp, data, ev, ds, motion = setup
+    (tmp / "b").mkdir()
+    save_motions(tmp / "b" / "good.npz", motion[:, ::-1], ds.actions, ds.action_names, ds.skeleton, ds.fps)
+    other = tmp / "other.npz"
+    save_motions(other, motion, ds.actions, ds.action_names, ds.skeleton, ds.fps)
+    args = ["--samples", str(tmp / "good.npz"), "--samples", str(tmp / "b" / "good.npz"), str(other)]
+    assert _run(data, ev, *args, "--out", str(tmp / "t")) == 0
+    names = [r["name"] for r in json.loads((tmp / "t.json").read_text())["rows"]]
+    assert names == ["Real data", str(tmp / "good.npz"), str(tmp / "b" / "good.npz"), "other"]
+
+
 @pytest.mark.parametrize(
     "problem,match",
     [

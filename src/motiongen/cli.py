@@ -130,6 +130,20 @@ def _load_eval_data(args: argparse.Namespace):
     return ds, ev
 
 
+def _row_names(paths: list[str]) -> list[str]:
+    """A table row name per samples file or checkpoint: its stem (a run's name for runs/X/checkpoint),
+    or the path as given where two would share a name."""
+
+    def short(p: str) -> str:
+        path = Path(p)
+        if path.name == "checkpoint":
+            return path.parent.name
+        return path.stem if path.suffix == ".npz" else path.name
+
+    stems = [short(p) for p in paths]
+    return [s if stems.count(s) == 1 else p for s, p in zip(stems, paths)]
+
+
 def cmd_evaluate(args: argparse.Namespace) -> None:
     from motiongen.api import load_pretrained
     from motiongen.data import load_motions
@@ -138,11 +152,12 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     ds, ev = _load_eval_data(args)
     counts = ds.class_counts()
     sources = []
+    names = _row_names([*(args.samples or []), *(args.checkpoint or [])])
     for f in args.samples or []:
         mf = load_motions(f, skeleton=ds.skeleton)
         if mf.action_names != ds.action_names:
             raise MotionGenError(f"{f}: action names {mf.action_names} differ from the data's {ds.action_names}")
-        src = FileSource(Path(f).stem, mf)
+        src = FileSource(names[len(sources)], mf)
         src.check(counts, f)
         sources.append(src)
     for c in args.checkpoint or []:
@@ -150,7 +165,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
             raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
         sources.append(
-            ModelSource(Path(c).name, lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed))
+            ModelSource(names[len(sources)], lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed))
         )
     rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, sources, args.reps, args.seed,
                         with_mmd=not args.no_mmd, progress=not args.quiet)  # fmt: skip
@@ -263,8 +278,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     ev = sub.add_parser("evaluate", help="the protocol's table (FID, accuracy, diversity, multimodality, MMD, physics)")
     ev.add_argument("--data", help="the real dataset folder (default: $MOTIONGEN_DATA)")
-    ev.add_argument("--samples", nargs="*", help="motion files (.npz) to evaluate")
-    ev.add_argument("--checkpoint", nargs="*", help="models to sample from (folders or shipped names)")
+    ev.add_argument("--samples", nargs="+", action="extend", help="motion files (.npz) to evaluate (repeatable)")
+    ev.add_argument(
+        "--checkpoint", nargs="+", action="extend", help="models to sample from (folders or shipped names; repeatable)"
+    )
     ev.add_argument("--evaluator", help="evaluator: humanact12|cmu, a checkpoint folder, or a published legacy file")
     ev.add_argument("--reps", type=int, default=20, help="replications (PROTOCOL §4: 20)")
     ev.add_argument("--seed", type=int, default=0, help="replication r uses seed + r")
