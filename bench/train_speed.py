@@ -15,13 +15,21 @@ from motiongen.training.run import data_facts, resolve_config  # noqa: E402
 from motiongen.training.trainer import Trainer, WindowBatcher  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+# (row name, config, overrides)
+RUNS = [
+    ("a2m_humanact12", "a2m_humanact12", []),
+    ("a2m_ipg_humanact12", "a2m_ipg_humanact12", []),
+    ("a2m_gcn_humanact12", "a2m_gcn_humanact12", []),
+    ("a2m_ipg_gcn_humanact12", "a2m_ipg_gcn_humanact12", []),
+    ("a2m_ipg_gcn_lie_humanact12", "a2m_ipg_gcn_humanact12", ["model.representation=lie"]),
+]
 
 
 def main(steps: int = 20) -> None:
     ds = load_dataset(data_root() / "humanact12")
     out = {"batch_size": 128, "length": 60, "threads": torch.get_num_threads()}
-    for name in ("a2m_humanact12", "a2m_ipg_humanact12", "a2m_gcn_humanact12", "a2m_ipg_gcn_humanact12"):
-        cfg = resolve_config(str(CONFIGS / f"{name}.yaml"), ["train.threads=0"], None)
+    for name, config, overrides in RUNS:
+        cfg = resolve_config(str(CONFIGS / f"{config}.yaml"), ["train.threads=0", *overrides], None)
         model = build_model(cfg.model, data_facts(ds, cfg))
         trainer = Trainer(model, cfg.train, WindowBatcher(ds, 60, 1.0, 0.0, 0, "cpu"), {})
         trainer.train_step(0)  # warm-up
