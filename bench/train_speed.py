@@ -25,9 +25,9 @@ RUNS = [
 ]
 
 
-def main(steps: int = 20) -> None:
+def main(steps: int = 60) -> None:
     ds = load_dataset(data_root() / "humanact12")
-    out = {"batch_size": 128, "length": 60, "threads": torch.get_num_threads()}
+    out = {"batch_size": 128, "length": 60, "steps_timed": steps, "threads": torch.get_num_threads()}
     for name, config, overrides in RUNS:
         cfg = resolve_config(str(CONFIGS / f"{config}.yaml"), ["train.threads=0", *overrides], None)
         model = build_model(cfg.model, data_facts(ds, cfg))
