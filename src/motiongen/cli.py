@@ -151,22 +151,21 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
     ds, ev = _load_eval_data(args)
     counts = ds.class_counts()
+    samples, checkpoints = args.samples or [], args.checkpoint or []
+    names = _row_names([*samples, *checkpoints])
     sources = []
-    names = _row_names([*(args.samples or []), *(args.checkpoint or [])])
-    for f in args.samples or []:
+    for f, name in zip(samples, names[: len(samples)]):
         mf = load_motions(f, skeleton=ds.skeleton)
         if mf.action_names != ds.action_names:
             raise MotionGenError(f"{f}: action names {mf.action_names} differ from the data's {ds.action_names}")
-        src = FileSource(names[len(sources)], mf)
+        src = FileSource(name, mf)
         src.check(counts, f)
         sources.append(src)
-    for c in args.checkpoint or []:
+    for c, name in zip(checkpoints, names[len(samples) :]):
         gen = load_pretrained(c)
         if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
             raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
-        sources.append(
-            ModelSource(names[len(sources)], lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed))
-        )
+        sources.append(ModelSource(name, lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed)))
     rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, sources, args.reps, args.seed,
                         with_mmd=not args.no_mmd, progress=not args.quiet)  # fmt: skip
     title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
