@@ -67,6 +67,7 @@ class Generator:
         initial_pose: np.ndarray | None = None,
         noise: dict | None = None,
         action_weights: np.ndarray | None = None,
+        temperature: float = 1.0,
     ) -> np.ndarray:
         """Motions (N, length, J, 3) in dataset units for action indices (N,); same seed, same motions."""
         g = torch.Generator().manual_seed(int(seed))
@@ -79,7 +80,7 @@ class Generator:
             if initial_pose is not None:
                 init = torch.tensor(np.broadcast_to(initial_pose * self.scale, (len(a),) + initial_pose.shape[-2:]))
             w = None if action_weights is None else torch.as_tensor(action_weights[sl])
-            x = self.model.sample(a, length, noise=nz, action_weights=w, initial_pose=init)
+            x = self.model.sample(a, length, noise=nz, action_weights=w, initial_pose=init, temperature=temperature)
             out.append(x.numpy() / self.scale)
         return np.concatenate(out).astype(np.float32)
 

@@ -161,18 +161,21 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         src = FileSource(name, mf)
         src.check(counts, f)
         sources.append(src)
+    tau = args.temperature
     for c, name in zip(checkpoints, names[len(samples) :]):
         gen = load_pretrained(c)
+        name = name if tau == 1.0 else f"{name} (temperature {tau:g})"
         if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
             raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
-        sources.append(ModelSource(name, lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed)))
+        sources.append(ModelSource(name, lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed,
+                                                                                          temperature=tau)))
     rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, sources, args.reps, args.seed,
                         with_mmd=not args.no_mmd, progress=not args.quiet)  # fmt: skip
     title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
     print(format_markdown(rows, title))
     if args.out:
         info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed,
-                "action_names": list(ds.action_names)}  # fmt: skip
+                "temperature": tau, "action_names": list(ds.action_names)}  # fmt: skip
         js, md = write_results(rows, args.out, info)
         print(f"wrote {js} and {md}")
 
@@ -205,7 +208,7 @@ def cmd_sample(args: argparse.Namespace) -> None:
         gen.action_indices([a.strip() for a in args.action.split(",")] if args.action != "all" else "all"), args.num
     )
     init = _initial_pose(args.initial_pose, gen.skeleton)
-    motion = gen.sample_labels(labels, args.length, args.seed, initial_pose=init)
+    motion = gen.sample_labels(labels, args.length, args.seed, initial_pose=init, temperature=args.temperature)
     for f in write_samples(gen, motion, labels, args.out, args.gif, args.mp4, args.png, args.bvh):
         print(f"wrote {f}")
 
@@ -231,6 +234,9 @@ def cmd_demo(args: argparse.Namespace) -> None:
 
 
 # ---- parser --------------------------------------------------------------------------------------
+TEMPERATURE_HELP = "scale of the latent noise's std (1: the learned prior, as published; <1: less diverse)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     from motiongen import __version__
 
@@ -286,6 +292,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=0, help="replication r uses seed + r")
     ev.add_argument("--out", help="write OUT.json and OUT.md")
     ev.add_argument("--no-mmd", action="store_true", help="skip MMD_avg/MMD_seq")
+    ev.add_argument("--temperature", type=float, default=1.0, help=TEMPERATURE_HELP)
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=cmd_evaluate)
 
@@ -295,6 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--num", type=int, default=1, help="motions per action")
     sm.add_argument("--length", type=int, default=60, help="frames per motion")
     sm.add_argument("--seed", type=int, default=0)
+    sm.add_argument("--temperature", type=float, default=1.0, help=TEMPERATURE_HELP)
     sm.add_argument("--out", required=True, help="the motion file (.npz) to write")
     sm.add_argument("--gif", help="also a grid animation (.gif)")
     sm.add_argument("--mp4", help="also a grid video (.mp4)")

@@ -7,6 +7,7 @@ A conditional temporal VAE over root-offset joint positions, generated frame by 
     prior      p(z_t | x_{t-1}, c_t)    GRU over [x_{t-1}, c_t]      (1 layer)
     decoder    x_t = D(x_{t-1}, z_t, c_t)  GRU (2 layers) -> FC -> pose (or -> GCN -> per-joint head)
     loss       sum_t |x_t - D(...)|^2 + lambda_kl * KL(q_t || p_t)      ("prior loss", per frame)
+               [+ lambda_v * sum_t |(x_t - x_{t-1}) - (x^_t - x^_{t-1})|^2, off by default]
 
 Extension options:
 - `initial_pose_generator`: an initial-frame encoder q(z_0 | x_1, a) and an initial-condition
@@ -52,6 +53,7 @@ class A2MConfig:
     gcn_features: int = 32
     representation: Literal["positions", "lie"] = "positions"
     root_weight: float = 0.8  # lie only: weight of the root trajectory's reconstruction term
+    velocity_weight: float = 0.0  # motion-flow term (GlocalNet's); 0 = the published loss
 
 
 class GaussianGRU(nn.Module):
@@ -233,6 +235,8 @@ class ActionToMotion(nn.Module):
             pred, mu_p, logvar_p = torch.cat(preds, 1), torch.cat(mus, 1), torch.cat(logvars, 1)
         kl = gaussian_kl(mu, logvar, mu_p, logvar_p).mean()  # per frame, summed over z, mean over B, T
         terms["recon"] = self._recon(pred, x)
+        if cfg.velocity_weight:  # motion flow: frame-to-frame differences of the pose vectors
+            terms["velocity"] = cfg.velocity_weight * ((pred.diff(dim=1) - x.diff(dim=1)) ** 2).mean()
         terms["kl"] = cfg.kl_weight * kl
         terms["_kl_raw"] = kl.detach()
         return terms
@@ -255,17 +259,20 @@ class ActionToMotion(nn.Module):
         noise: dict[str, torch.Tensor] | None = None,
         action_weights: torch.Tensor | None = None,
         initial_pose: torch.Tensor | None = None,
+        temperature: float = 1.0,
     ) -> torch.Tensor:
         """Motions (B, T, J, 3) for actions (B,), frame by frame from the prior.
 
         `noise` (from make_noise) fixes the randomness; `action_weights` (B, C) replaces the one-hot
         action (interpolation across classes); `initial_pose` (B, J, 3), root-offset, is frame 1.
+        `temperature` scales the standard deviation of every latent draw (1.0 samples the learned
+        prior as published; below 1 trades diversity for typical motion).
         """
         self.eval()
         B = len(action)
         dev = next(self.parameters()).device
         noise = noise or self.make_noise(B, length, generator)
-        eps, eps0 = noise["eps"].to(dev), noise["eps0"].to(dev)
+        eps, eps0 = temperature * noise["eps"].to(dev), temperature * noise["eps0"].to(dev)
         a = action_weights.to(dev).float() if action_weights is not None else self._one_hot(action.to(dev))
         c = self._conditions(a, length)
         prev, _ = self._initial_prev(a, None, eps0)
