@@ -1,6 +1,7 @@
 """`motiongen evaluate` end to end on synthetic data, with an evaluator written in the legacy format."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -117,3 +118,17 @@ def test_evaluator_train_then_evaluate_with_it(setup, capsys):
     assert meta["data"]["length"] == 60 and meta["run"]["model"]["name"] == "evaluator"
     assert _run(data, run, "--samples", str(tmp / "good.npz")) == 0
     assert "| good |" in capsys.readouterr().out
+
+
+def test_evaluate_and_sample_take_a_temperature(setup, capsys):
+    tmp, data, ev, ds, motion = setup
+    tiny = str(Path(__file__).parent.parent / "configs" / "tiny" / "a2m.yaml")
+    assert main(["train", "--config", tiny, f"data.path={data}", f"train.out_dir={tmp / 'gen'}"]) == 0
+    assert _run(data, ev, "--checkpoint", str(tmp / "gen"), "--temperature", "0.5", "--out", str(tmp / "t")) == 0
+    table = json.loads((tmp / "t.json").read_text())
+    assert table["temperature"] == 0.5
+    assert [r["name"] for r in table["rows"]] == ["Real data", "gen (temperature 0.5)"]
+    capsys.readouterr()
+    assert main(["sample", "--checkpoint", str(tmp / "gen"), "--temperature", "-1", "--out", str(tmp / "s.npz")]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "temperature must be" in err and len(err.splitlines()) == 1

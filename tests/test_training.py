@@ -45,6 +45,37 @@ def test_a2m_variants_train_save_load_sample(tmp_path, humanact12_dir, variant):
     assert np.allclose(init[0, 0], pose, atol=1e-6)
 
 
+def test_sampling_temperature(tmp_path, humanact12_dir):
+    train(_cfg("a2m", tmp_path, humanact12_dir, "model.initial_pose_generator=true"), quiet=True)
+    gen = load_pretrained(tmp_path)
+    labels = np.array([0, 1, 1])
+    default = gen.sample_labels(labels, 8, seed=2)
+    assert np.array_equal(default, gen.sample_labels(labels, 8, seed=2, temperature=1.0))
+    assert not np.allclose(default, gen.sample_labels(labels, 8, seed=2, temperature=0.5))
+    # temperature 0: every latent at the prior's mean, so the seed no longer matters
+    assert np.allclose(gen.sample_labels(labels, 8, seed=2, temperature=0.0),
+                       gen.sample_labels(labels, 8, seed=7, temperature=0.0), atol=1e-6)  # fmt: skip
+    for bad in (-0.5, float("nan")):
+        with pytest.raises(MotionGenError, match="temperature"):
+            gen.sample_labels(labels, 8, seed=2, temperature=bad)
+
+
+def test_velocity_loss_term(tmp_path, humanact12_dir):
+    """model.velocity_weight adds GlocalNet's motion-flow term; 0 (the published loss) leaves it out."""
+    t = train(_cfg("a2m", tmp_path, humanact12_dir, "model.velocity_weight=2.0"), quiet=True)
+    assert all(h["velocity"] > 0 for h in t.history)
+    model, batch = t.model, {"motion": torch.randn(3, 6, 24, 3), "action": torch.tensor([0, 1, 2])}
+    torch.manual_seed(0)
+    with_v = model(batch)
+    model.config.velocity_weight = 0.0
+    torch.manual_seed(0)
+    without = model(batch)
+    assert "velocity" not in without and torch.allclose(with_v["recon"], without["recon"])
+    model.config.velocity_weight = 4.0
+    torch.manual_seed(0)
+    assert torch.allclose(model(batch)["velocity"], 2 * with_v["velocity"])
+
+
 def test_lie_representation_trains_and_samples_rigid_skeletons(tmp_path, humanact12_dir):
     """Action2Motion's Lie-algebra variant: rotations + root, FK at generation, so bones are rigid."""
     lie = ["model.representation=lie", "model.decoder=gcn", "model.initial_pose_generator=true"]

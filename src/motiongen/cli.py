@@ -164,11 +164,13 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     tau = args.temperature
     for c, name in zip(checkpoints, names[len(samples) :]):
         gen = load_pretrained(c)
-        name = name if tau == 1.0 else f"{name} (temperature {tau:g})"
         if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
             raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
-        sources.append(ModelSource(name, lambda labels, length, seed, g=gen: g.sample_labels(labels, length, seed,
-                                                                                          temperature=tau)))
+
+        def draw(labels, length, seed, g=gen):
+            return g.sample_labels(labels, length, seed, temperature=tau)
+
+        sources.append(ModelSource(name if tau == 1.0 else f"{name} (temperature {tau:g})", draw))
     rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, sources, args.reps, args.seed,
                         with_mmd=not args.no_mmd, progress=not args.quiet)  # fmt: skip
     title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
