@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from motiongen.checkpoint import resolve_checkpoint
 from motiongen.cli import main
 from motiongen.data import load_dataset, save_motions
 from motiongen.metrics.evaluator import EvaluatorConfig, MotionEvaluator
@@ -97,6 +98,10 @@ def test_evaluate_bad_evaluator(setup, capsys):
     torch.save({"model": state}, bad, _use_new_zipfile_serialization=False)
     assert _run(data, bad, "--samples", str(tmp / "good.npz")) == 1
     assert "linear1.weight has shape (30, 64)" in capsys.readouterr().err
+    # a generator's checkpoint is not an evaluator
+    generator = resolve_checkpoint("humanact12")
+    assert _run(data, generator, "--samples", str(tmp / "good.npz")) == 1
+    assert "not an evaluator checkpoint (it holds model 'a2m')" in capsys.readouterr().err
 
 
 def test_evaluator_train_then_evaluate_with_it(setup, capsys):

@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from motiongen.checkpoint import load_weights, read_meta, resolve_checkpoint
+from motiongen.checkpoint import resolve_checkpoint
 from motiongen.errors import MotionGenError
 
 
@@ -124,23 +124,18 @@ def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, 
     if not p.exists():  # a shipped evaluator's name: the checkpoint resolver finds it
         p = resolve_checkpoint(f"evaluator_{name_or_path}")
     if p.is_dir():
-        meta = read_meta(p)
-        model_cfg = meta.get("run", {}).get("model", {})
-        if model_cfg.get("name") != "evaluator":
-            raise MotionGenError(f"{p}: not an evaluator checkpoint (it holds model {model_cfg.get('name')!r})")
-        try:
-            cfg = EvaluatorConfig(**model_cfg)
-            facts = meta["data"]
-            net = MotionEvaluator(cfg, facts["num_joints"], facts["num_classes"])
-        except (TypeError, KeyError) as e:
-            raise MotionGenError(f"{p / 'config.json'}: not a valid evaluator config ({e})") from None
-        load_weights(net, p)
+        from motiongen.training.registry import load_checkpoint  # the registry imports this module
+
+        net, meta = load_checkpoint(p)
+        if not isinstance(net, MotionEvaluator):
+            raise MotionGenError(f"{p}: not an evaluator checkpoint (it holds model {meta['run']['model']['name']!r})")
         if net.num_joints != num_joints or net.num_classes != num_classes:
             raise MotionGenError(
                 f"{p}: evaluator is for {net.num_joints} joints and {net.num_classes} classes, "
                 f"the data has {num_joints} joints and {num_classes} classes"
             )
-        return LoadedEvaluator(net.eval(), meta["data"]["length"], meta["data"]["scale"], str(p), facts["action_names"])
+        facts = meta["data"]
+        return LoadedEvaluator(net, facts["length"], facts["scale"], str(p), facts["action_names"])
     if p.is_file():
         length, scale = protocol_defaults(skeleton_name)
         return LoadedEvaluator(load_legacy_evaluator(p, num_joints, num_classes), length, scale, str(p))
