@@ -154,3 +154,12 @@ def test_protocol_runs_and_ranks_real_above_frozen():
     assert len(rows[0].values["fid"]) == 3
     rows2 = run_protocol(clips, labels, 2, sk, 12, ev, [real], reps=3, seed=0, progress=False)
     assert rows2[1].values["fid"] == rows[1].values["fid"]  # same seed, same numbers
+
+
+def test_with_extension_keeps_dots_in_prefixes():
+    from motiongen.metrics.protocol import with_extension
+
+    assert with_extension("runs/fid_t0.8", ".json").name == "fid_t0.8.json"
+    assert with_extension("table.json", ".md").name == "table.md"
+    assert with_extension("a.b/jump_to_sit", ".gif", (".gif",)).as_posix() == "a.b/jump_to_sit.gif"
+    assert with_extension("x.png", ".npz", (".npz", ".png")).name == "x.npz"

@@ -217,13 +217,13 @@ def cmd_sample(args: argparse.Namespace) -> None:
 
 def cmd_interpolate(args: argparse.Namespace) -> None:
     from motiongen.api import interpolate, load_pretrained, write_samples
+    from motiongen.metrics.protocol import with_extension
 
     gen = load_pretrained(args.checkpoint)
     motion, titles = interpolate(gen, args.start, args.end, args.steps, args.length, args.seed)
-    prefix = Path(args.out)
     labels = gen.action_indices([args.start] * args.steps)
-    files = write_samples(gen, motion, labels, prefix.with_suffix(".npz"), gif=prefix.with_suffix(".gif"),
-                          png=prefix.with_suffix(".png"), titles=titles)  # fmt: skip
+    out = {ext: with_extension(args.out, ext, (".npz", ".gif", ".png")) for ext in (".npz", ".gif", ".png")}
+    files = write_samples(gen, motion, labels, out[".npz"], gif=out[".gif"], png=out[".png"], titles=titles)
     for f in files:
         print(f"wrote {f}")
 

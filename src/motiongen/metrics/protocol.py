@@ -193,6 +193,14 @@ def format_class_accuracy(rows: list[RowResult], action_names: list[str]) -> str
     return "\n".join(lines) + "\n"
 
 
+def with_extension(prefix: str | Path, ext: str, replace: tuple[str, ...] = (".json", ".md")) -> Path:
+    """PREFIX + ext. A dot inside the prefix is kept ("fid_t0.8" -> "fid_t0.8.json"); only an
+    extension in `replace` is swapped ("table.json" -> "table.md")."""
+    p = Path(prefix)
+    base = p.with_suffix("") if p.suffix in replace else p
+    return base.with_name(base.name + ext)
+
+
 def write_results(rows: list[RowResult], out_prefix: str | Path, info: dict) -> tuple[Path, Path]:
     out_prefix = Path(out_prefix)
     names = info.get("action_names")
@@ -209,7 +217,7 @@ def write_results(rows: list[RowResult], out_prefix: str | Path, info: dict) -> 
     text = format_markdown(rows, info.get("title", ""))
     if names and rows[0].confusion is not None:
         text += "\nPer-class accuracy, all replications pooled:\n\n" + format_class_accuracy(rows, names)
-    js, md = out_prefix.with_suffix(".json"), out_prefix.with_suffix(".md")
+    js, md = with_extension(out_prefix, ".json"), with_extension(out_prefix, ".md")
     atomic_write(js, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=1)))
     atomic_write(md, lambda tmp: Path(tmp).write_text(text))
     return js, md
