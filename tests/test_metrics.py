@@ -34,7 +34,7 @@ def test_fid_singular_covariance_is_finite():
 
 def test_accuracy_diversity_multimodality():
     logits = np.eye(3)[[0, 1, 2, 2]]
-    assert core.accuracy(logits, np.array([0, 1, 2, 1]), 3) == 0.75
+    assert core.accuracy(core.confusion_matrix(logits, np.array([0, 1, 2, 1]), 3)) == 0.75
     conf = core.confusion_matrix(logits, np.array([0, 1, 2, 1]), 4)
     assert conf[1].tolist() == [0, 1, 1, 0] and conf.sum() == 4
     np.testing.assert_array_equal(core.class_accuracy(conf)[:3], [1.0, 0.5, 1.0])
@@ -157,7 +157,7 @@ def test_protocol_runs_and_ranks_real_above_frozen():
 
 
 def test_with_extension_keeps_dots_in_prefixes():
-    from motiongen.metrics.protocol import with_extension
+    from motiongen.data.motionfile import with_extension
 
     assert with_extension("runs/fid_t0.8", ".json").name == "fid_t0.8.json"
     assert with_extension("table.json", ".md").name == "table.md"

@@ -217,7 +217,7 @@ def cmd_sample(args: argparse.Namespace) -> None:
 
 def cmd_interpolate(args: argparse.Namespace) -> None:
     from motiongen.api import interpolate, load_pretrained, write_samples
-    from motiongen.metrics.protocol import with_extension
+    from motiongen.data.motionfile import with_extension
 
     gen = load_pretrained(args.checkpoint)
     motion, titles = interpolate(gen, args.start, args.end, args.steps, args.length, args.seed)

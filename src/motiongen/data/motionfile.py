@@ -38,6 +38,14 @@ class MotionFile:
         return len(self.motion)
 
 
+def with_extension(prefix: str | Path, ext: str, replace: tuple[str, ...] = (".json", ".md")) -> Path:
+    """PREFIX + ext. A dot inside the prefix is kept ("fid_t0.8" -> "fid_t0.8.json"); only an
+    extension in `replace` is swapped ("table.json" -> "table.md")."""
+    p = Path(prefix)
+    base = p.with_suffix("") if p.suffix in replace else p
+    return base.with_name(base.name + ext)
+
+
 def atomic_write(path: str | Path, write) -> None:
     """Call write(tmp_path) then rename onto `path`, so a kill never leaves a half file."""
     path = Path(path)

@@ -16,9 +16,8 @@ def confusion_matrix(logits: np.ndarray, labels: np.ndarray, num_classes: int) -
     return conf
 
 
-def accuracy(logits: np.ndarray, labels: np.ndarray, num_classes: int) -> float:
+def accuracy(conf: np.ndarray) -> float:
     """Confusion-matrix trace over its sum: the fraction of argmax(logits) == label."""
-    conf = confusion_matrix(logits, labels, num_classes)
     return float(np.trace(conf) / conf.sum())
 
 

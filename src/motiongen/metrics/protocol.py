@@ -13,7 +13,7 @@ from typing import Callable, Protocol
 
 import numpy as np
 
-from motiongen.data.motionfile import MotionFile, atomic_write
+from motiongen.data.motionfile import MotionFile, atomic_write, with_extension
 from motiongen.data.transforms import prepare_batch
 from motiongen.errors import MotionGenError
 from motiongen.metrics import core
@@ -114,13 +114,13 @@ def physical_measures(motion: np.ndarray, skeleton: Skeleton, scale: float, fps:
 
 
 def _set_metrics(
-    feats: np.ndarray, logits: np.ndarray, labels: np.ndarray, motion: np.ndarray,
+    feats: np.ndarray, conf: np.ndarray, labels: np.ndarray, motion: np.ndarray,
     real_feats: np.ndarray, real_motion: np.ndarray, real_labels: np.ndarray,
     C: int, rng: np.random.Generator, with_mmd: bool,
 ) -> dict[str, float]:  # fmt: skip
     out = {
         "fid": core.fid(real_feats, feats),
-        "accuracy": core.accuracy(logits, labels, C),
+        "accuracy": core.accuracy(conf),
         "diversity": core.diversity(feats, rng),
         "multimodality": core.multimodality(feats, labels, C, rng),
     }
@@ -155,8 +155,8 @@ def run_protocol(
         real_feats, _ = evaluator.net.embed(real)
         gt = prepare_batch(clips, L, rng, scale, root)  # the second, independently windowed pass
         gt_feats, gt_logits = evaluator.net.embed(gt)
-        metrics = _set_metrics(gt_feats, gt_logits, labels, gt, real_feats, real, labels, num_classes, rng, with_mmd)
         conf = core.confusion_matrix(gt_logits, labels, num_classes)
+        metrics = _set_metrics(gt_feats, conf, labels, gt, real_feats, real, labels, num_classes, rng, with_mmd)
         rows[0].add({**metrics, **physical_measures(gt, skeleton, scale, fps)}, conf)
         bar.update(1)
         for src, row in zip(sources, rows[1:]):
@@ -165,8 +165,8 @@ def run_protocol(
             if not np.isfinite(gen).all():
                 raise MotionGenError(f"{src.name}: generated motions contain NaN or Inf")
             feats, logits = evaluator.net.embed(gen)
-            metrics = _set_metrics(feats, logits, gen_labels, gen, real_feats, real, labels, num_classes, rng, with_mmd)
             conf = core.confusion_matrix(logits, gen_labels, num_classes)
+            metrics = _set_metrics(feats, conf, gen_labels, gen, real_feats, real, labels, num_classes, rng, with_mmd)
             row.add({**metrics, **physical_measures(gen, skeleton, scale, fps)}, conf)
             bar.update(1)
     bar.close()
@@ -191,14 +191,6 @@ def format_class_accuracy(rows: list[RowResult], action_names: list[str]) -> str
         if row.confusion is not None:
             lines.append(f"| {row.name} | " + " | ".join(f"{a:.3f}" for a in core.class_accuracy(row.confusion)) + " |")
     return "\n".join(lines) + "\n"
-
-
-def with_extension(prefix: str | Path, ext: str, replace: tuple[str, ...] = (".json", ".md")) -> Path:
-    """PREFIX + ext. A dot inside the prefix is kept ("fid_t0.8" -> "fid_t0.8.json"); only an
-    extension in `replace` is swapped ("table.json" -> "table.md")."""
-    p = Path(prefix)
-    base = p.with_suffix("") if p.suffix in replace else p
-    return base.with_name(base.name + ext)
 
 
 def write_results(rows: list[RowResult], out_prefix: str | Path, info: dict) -> tuple[Path, Path]:
