@@ -125,27 +125,32 @@ def test_evaluator_train_then_evaluate_with_it(setup, capsys):
     assert "| good |" in capsys.readouterr().out
 
 
-def test_evaluate_and_sample_take_a_temperature(setup, capsys):
-    tmp, data, ev, ds, motion = setup
+@pytest.fixture
+def generator(setup):
+    """A tiny generator trained through the CLI on the synthetic data: its run folder."""
+    tmp, data = setup[0], setup[1]
     tiny = str(Path(__file__).parent.parent / "configs" / "tiny" / "a2m.yaml")
     assert main(["train", "--config", tiny, f"data.path={data}", f"train.out_dir={tmp / 'gen'}"]) == 0
+    return tmp / "gen"
+
+
+def test_evaluate_and_sample_take_a_temperature(setup, generator, capsys):
+    tmp, data, ev, ds, motion = setup
     # a dot in the --out prefix stays in the names
-    assert _run(data, ev, "--checkpoint", str(tmp / "gen"), "--temperature", "0.5", "--out", str(tmp / "t0.5")) == 0
+    assert _run(data, ev, "--checkpoint", str(generator), "--temperature", "0.5", "--out", str(tmp / "t0.5")) == 0
     assert (tmp / "t0.5.md").exists()
     table = json.loads((tmp / "t0.5.json").read_text())
     assert table["temperature"] == 0.5
     assert [r["name"] for r in table["rows"]] == ["Real data", "gen (temperature 0.5)"]
     capsys.readouterr()
-    assert main(["sample", "--checkpoint", str(tmp / "gen"), "--temperature", "-1", "--out", str(tmp / "s.npz")]) != 0
+    assert main(["sample", "--checkpoint", str(generator), "--temperature", "-1", "--out", str(tmp / "s.npz")]) != 0
     err = capsys.readouterr().err.strip()
     assert "temperature must be" in err and len(err.splitlines()) == 1
 
 
-def test_interpolate_writes_strip_and_animation(setup):
+def test_interpolate_writes_strip_and_animation(setup, generator):
     tmp, data, ev, ds, motion = setup
-    tiny = str(Path(__file__).parent.parent / "configs" / "tiny" / "a2m.yaml")
-    assert main(["train", "--config", tiny, f"data.path={data}", f"train.out_dir={tmp / 'gen'}"]) == 0
-    argv = ["interpolate", "--checkpoint", str(tmp / "gen"), "--from", "walk", "--to", "sit", "--steps", "3"]
+    argv = ["interpolate", "--checkpoint", str(generator), "--from", "walk", "--to", "sit", "--steps", "3"]
     assert main([*argv, "--length", "8", "--out", str(tmp / "w2s_v0.1")]) == 0
     for ext in ("npz", "gif", "png"):
         assert (tmp / f"w2s_v0.1.{ext}").stat().st_size > 0

@@ -159,7 +159,7 @@ def test_protocol_runs_and_ranks_real_above_frozen():
 def test_with_extension_keeps_dots_in_prefixes():
     from motiongen.data.motionfile import with_extension
 
-    assert with_extension("runs/fid_t0.8", ".json").name == "fid_t0.8.json"
-    assert with_extension("table.json", ".md").name == "table.md"
+    assert with_extension("runs/fid_t0.8", ".json", (".json", ".md")).name == "fid_t0.8.json"
+    assert with_extension("table.json", ".md", (".json", ".md")).name == "table.md"
     assert with_extension("a.b/jump_to_sit", ".gif", (".gif",)).as_posix() == "a.b/jump_to_sit.gif"
     assert with_extension("x.png", ".npz", (".npz", ".png")).name == "x.npz"

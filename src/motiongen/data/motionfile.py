@@ -38,9 +38,9 @@ class MotionFile:
         return len(self.motion)
 
 
-def with_extension(prefix: str | Path, ext: str, replace: tuple[str, ...] = (".json", ".md")) -> Path:
+def with_extension(prefix: str | Path, ext: str, replace: tuple[str, ...]) -> Path:
     """PREFIX + ext. A dot inside the prefix is kept ("fid_t0.8" -> "fid_t0.8.json"); only an
-    extension in `replace` is swapped ("table.json" -> "table.md")."""
+    extension in `replace`, the caller's own outputs, is swapped ("table.json" -> "table.md")."""
     p = Path(prefix)
     base = p.with_suffix("") if p.suffix in replace else p
     return base.with_name(base.name + ext)

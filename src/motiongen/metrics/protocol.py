@@ -209,7 +209,7 @@ def write_results(rows: list[RowResult], out_prefix: str | Path, info: dict) -> 
     text = format_markdown(rows, info.get("title", ""))
     if names and rows[0].confusion is not None:
         text += "\nPer-class accuracy, all replications pooled:\n\n" + format_class_accuracy(rows, names)
-    js, md = with_extension(out_prefix, ".json"), with_extension(out_prefix, ".md")
+    js, md = (with_extension(out_prefix, ext, (".json", ".md")) for ext in (".json", ".md"))
     atomic_write(js, lambda tmp: Path(tmp).write_text(json.dumps(data, indent=1)))
     atomic_write(md, lambda tmp: Path(tmp).write_text(text))
     return js, md
