@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import torch
 
+from motiongen import cli
 from motiongen.checkpoint import resolve_checkpoint
 from motiongen.cli import main
 from motiongen.data import load_dataset, save_motions
@@ -134,7 +135,7 @@ def generator(setup):
     return tmp / "gen"
 
 
-def test_evaluate_and_sample_take_a_temperature(setup, generator, capsys):
+def test_evaluate_and_sample_take_a_temperature(setup, generator, capsys, monkeypatch):
     tmp, data, ev, ds, motion = setup
     # a dot in the --out prefix stays in the names
     assert _run(data, ev, "--checkpoint", str(generator), "--temperature", "0.5", "--out", str(tmp / "t0.5")) == 0
@@ -146,6 +147,11 @@ def test_evaluate_and_sample_take_a_temperature(setup, generator, capsys):
     assert main(["sample", "--checkpoint", str(generator), "--temperature", "-1", "--out", str(tmp / "s.npz")]) != 0
     err = capsys.readouterr().err.strip()
     assert "temperature must be" in err and len(err.splitlines()) == 1
+    # evaluate refuses it before it loads any data
+    monkeypatch.setattr(cli, "_load_eval_data", lambda args: pytest.fail("evaluate loaded the data"))
+    assert _run(data, ev, "--checkpoint", str(generator), "--temperature", "nan", "--out", str(tmp / "bad")) != 0
+    err = capsys.readouterr().err.strip()
+    assert "temperature must be" in err and len(err.splitlines()) == 1 and not (tmp / "bad.json").exists()
 
 
 def test_interpolate_writes_strip_and_animation(setup, generator):

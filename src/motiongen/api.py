@@ -70,8 +70,6 @@ class Generator:
         temperature: float = 1.0,
     ) -> np.ndarray:
         """Motions (N, length, J, 3) in dataset units for action indices (N,); same seed, same motions."""
-        if not (np.isfinite(temperature) and temperature >= 0):
-            raise MotionGenError(f"temperature must be a finite number >= 0, not {temperature}")
         g = torch.Generator().manual_seed(int(seed))
         out = []
         for i in range(0, len(labels), batch_size):

@@ -148,7 +148,9 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     from motiongen.api import load_pretrained
     from motiongen.data import load_motions
     from motiongen.metrics.protocol import FileSource, ModelSource, format_markdown, run_protocol, write_results
+    from motiongen.models.a2m import check_temperature
 
+    check_temperature(args.temperature)  # before the data and the real row, not at the first sample
     ds, ev = _load_eval_data(args)
     counts = ds.class_counts()
     samples, checkpoints = args.samples or [], args.checkpoint or []

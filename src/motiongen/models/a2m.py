@@ -32,6 +32,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from motiongen.errors import MotionGenError
 from motiongen.skeleton import Skeleton
 from motiongen.skeleton.kinematics import lie_to_positions, positions_to_lie
 
@@ -136,6 +137,11 @@ def _mlp(i: int, h: int, o: int) -> nn.Sequential:
 def gaussian_kl(mu: torch.Tensor, logvar: torch.Tensor, mu_p: torch.Tensor, logvar_p: torch.Tensor) -> torch.Tensor:
     """KL(N(mu, e^logvar) || N(mu_p, e^logvar_p)), summed over the last dim -> (B,)."""
     return 0.5 * (logvar_p - logvar + (logvar.exp() + (mu - mu_p) ** 2) / logvar_p.exp() - 1).sum(-1)
+
+
+def check_temperature(temperature: float) -> None:
+    if not (np.isfinite(temperature) and temperature >= 0):
+        raise MotionGenError(f"temperature must be a finite number >= 0, not {temperature}")
 
 
 class ActionToMotion(nn.Module):
@@ -268,6 +274,7 @@ class ActionToMotion(nn.Module):
         `temperature` scales the standard deviation of every latent draw (1.0 samples the learned
         prior as published; below 1 trades diversity for typical motion).
         """
+        check_temperature(temperature)
         self.eval()
         B = len(action)
         dev = next(self.parameters()).device
