@@ -1,6 +1,7 @@
 """`motiongen evaluate` end to end on synthetic data, with an evaluator written in the legacy format."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -162,3 +163,50 @@ def test_interpolate_writes_strip_and_animation(setup, generator):
         assert (tmp / f"w2s_v0.1.{ext}").stat().st_size > 0
     npz = np.load(tmp / "w2s_v0.1.npz")
     assert npz["motion"].shape[:2] == (3, 8)
+
+
+def _results(path, seed, fid, name="model"):
+    from motiongen.metrics.protocol import RowResult, write_results
+
+    real, row = RowResult("Real data"), RowResult(name)
+    for f in fid:
+        real.add({"fid": 0.0, "accuracy": 1.0})
+        row.add({"fid": f, "accuracy": 0.8})
+    info = {"title": "t", "data": "/a/humanact12", "evaluator": "/x/ev", "reps": len(fid), "seed": seed}
+    return write_results([real, row], path, info)[0]
+
+
+def test_compare_prints_paired_differences(tmp_path, capsys):
+    a = _results(tmp_path / "a", 0, [0.30, 0.20, 0.40], name="stage1")
+    b = _results(tmp_path / "b", 0, [0.20, 0.15, 0.30], name="stage2")
+    assert main(["compare", str(a), str(b)]) == 0
+    out = capsys.readouterr().out
+    assert "stage2 minus stage1" in out
+    assert "| FID ↓ | 0.3000 | 0.2167 | -0.0833 ± " in out and "| 3 of 3 |" in out
+    assert "| Accuracy ↑ | 0.8000 | 0.8000 | +0.0000 ± 0.0000 | 0 of 3 |" in out
+    # rows by name, here the Real data row of the same file against the model's
+    assert main(["compare", str(a), str(a), "--base-row", "Real data"]) == 0
+    assert "| FID ↓ | 0.0000 | 0.3000 | +0.3000 ± " in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "problem, match",
+    [
+        ("seed", "seed 1 differs from .*a.json's 0; the rows do not share replications"),
+        ("reps", "reps 2 differs"),
+        ("row", "no row 'nope' \\(rows: 'Real data', 'model'\\)"),
+        ("corrupt", "b.json: not a results file"),
+        ("missing", "b.json: no such file"),
+    ],
+)
+def test_compare_refuses_rows_that_are_not_paired(tmp_path, capsys, problem, match):
+    a = _results(tmp_path / "a", 0, [0.3, 0.2, 0.4])
+    b = tmp_path / "b.json"
+    if problem in ("seed", "reps", "row"):
+        _results(tmp_path / "b", 1 if problem == "seed" else 0, [0.3, 0.2] if problem == "reps" else [0.3, 0.2, 0.4])
+    elif problem == "corrupt":
+        b.write_text("{not json")
+    extra = ["--row", "nope"] if problem == "row" else []
+    assert main(["compare", str(a), str(b), *extra]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and re.search(match, err), err

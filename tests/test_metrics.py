@@ -163,3 +163,21 @@ def test_with_extension_keeps_dots_in_prefixes():
     assert with_extension("table.json", ".md", (".json", ".md")).name == "table.md"
     assert with_extension("a.b/jump_to_sit", ".gif", (".gif",)).as_posix() == "a.b/jump_to_sit.gif"
     assert with_extension("x.png", ".npz", (".npz", ".png")).name == "x.npz"
+
+
+def test_paired_differences_known_answer():
+    from motiongen.metrics.protocol import mean_interval, paired_differences
+
+    base = {"fid": [1.0, 2.0, 3.0, 4.0], "accuracy": [0.5, 0.6, 0.7, 0.8], "jitter": [1.0, 1.0, 1.0, 1.0]}
+    other = {"fid": [0.9, 1.7, 3.1, 3.5], "accuracy": [0.6, 0.7, 0.8, 0.9]}
+    d = paired_differences(base, other)
+    assert list(d) == ["fid", "accuracy"]  # only the metrics both rows have, in the base's order
+    diff = np.array([-0.1, -0.3, 0.1, -0.5])
+    assert d["fid"]["diff"] == pytest.approx(diff.mean())
+    assert d["fid"]["interval"] == pytest.approx(1.96 * diff.std() / 2)
+    assert (d["fid"]["lower"], d["fid"]["reps"]) == (3, 4)
+    # the shared noise cancels: a constant gain has no interval, though each row's own is wide
+    assert d["accuracy"]["diff"] == pytest.approx(0.1) and d["accuracy"]["interval"] == pytest.approx(0, abs=1e-12)
+    assert mean_interval(base["accuracy"])[1] > 0.05
+    with pytest.raises(MotionGenError, match="not paired"):
+        paired_differences(base, {"fid": [1.0, 2.0]})

@@ -184,6 +184,47 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         print(f"wrote {js} and {md}")
 
 
+def _load_results(path: str) -> dict:
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise MotionGenError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise MotionGenError(f"{path}: not a results file of `motiongen evaluate --out` ({e})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("rows"), list) or not data["rows"]:
+        raise MotionGenError(f"{path}: not a results file of `motiongen evaluate --out` (no rows)")
+    return data
+
+
+def _pick_row(data: dict, name: str | None, path: str) -> dict:
+    if name is None:
+        return data["rows"][-1]  # the last source: with one model per file, the model's row
+    for row in data["rows"]:
+        if row.get("name") == name:
+            return row
+    raise MotionGenError(f"{path}: no row {name!r} (rows: {', '.join(repr(r.get('name')) for r in data['rows'])})")
+
+
+def cmd_compare(args: argparse.Namespace) -> None:
+    from motiongen.metrics.protocol import format_paired, paired_differences
+
+    base, other = _load_results(args.base), _load_results(args.other)
+    for key in ("data", "evaluator", "reps", "seed"):
+        a, b = base.get(key), other.get(key)
+        if key in ("data", "evaluator") and a and b:
+            a, b = Path(a).name, Path(b).name  # the same folder, wherever each run kept it
+        if a != b:
+            raise MotionGenError(
+                f"{args.other}: {key} {b!r} differs from {args.base}'s {a!r}; the rows do not share replications"
+            )
+    rb, ro = _pick_row(base, args.base_row, args.base), _pick_row(other, args.row, args.other)
+    diffs = paired_differences(rb["replications"], ro["replications"])
+    print(
+        f"{ro['name']} minus {rb['name']}, paired over {base.get('reps')} replications (*: 95% interval excludes 0)\n"
+    )
+    print(format_paired(diffs, rb["name"], ro["name"]))
+
+
 # ---- generation ----------------------------------------------------------------------------------
 def _initial_pose(path: str | None, skeleton):
     if not path:
@@ -299,6 +340,13 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--temperature", type=float, default=1.0, help=TEMPERATURE_HELP)
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=cmd_evaluate)
+
+    cp = sub.add_parser("compare", help="paired differences between two rows of `evaluate --out` results files")
+    cp.add_argument("base", help="the results file (.json) of the row to compare against")
+    cp.add_argument("other", help="the results file (.json) of the row to compare")
+    cp.add_argument("--base-row", help="the row of BASE by name (default: its last row)")
+    cp.add_argument("--row", help="the row of OTHER by name (default: its last row)")
+    cp.set_defaults(func=cmd_compare)
 
     sm = sub.add_parser("sample", help="generate motions from a trained model")
     sm.add_argument("--checkpoint", default="humanact12", help="a checkpoint/run folder or a shipped name")

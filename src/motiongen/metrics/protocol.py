@@ -94,12 +94,45 @@ class RowResult:
             self.confusion = confusion if self.confusion is None else self.confusion + confusion
 
     def summary(self) -> dict[str, tuple[float, float]]:
-        """mean and the 95% interval 1.96 std / sqrt(reps) of each metric (PROTOCOL §4)."""
-        out = {}
-        for k, v in self.values.items():
-            a = np.asarray(v, dtype=np.float64)
-            out[k] = (float(a.mean()), float(1.96 * a.std() / np.sqrt(len(a))))
-        return out
+        """mean and the 95% interval of each metric (PROTOCOL §4)."""
+        return {k: mean_interval(v) for k, v in self.values.items()}
+
+
+def mean_interval(values) -> tuple[float, float]:
+    """The mean and the 95% interval 1.96 std / sqrt(reps) of per-replication values (PROTOCOL §4)."""
+    a = np.asarray(values, dtype=np.float64)
+    return float(a.mean()), float(1.96 * a.std() / np.sqrt(len(a)))
+
+
+def paired_differences(base: dict[str, list[float]], other: dict[str, list[float]]) -> dict[str, dict]:
+    """`other` minus `base`, metric by metric, replication by replication.
+
+    Two rows evaluated with the same data, evaluator, seed and replications share every
+    replication's real windows, so the per-replication differences cancel the noise both rows
+    share: their interval is the honest one for "is B better than A", far narrower than the two
+    rows' own intervals side by side.
+    """
+    out = {}
+    for k in (k for k in base if k in other):
+        a, b = np.asarray(base[k], dtype=np.float64), np.asarray(other[k], dtype=np.float64)
+        if a.shape != b.shape:
+            raise MotionGenError(f"{k}: {len(b)} replications against {len(a)}; the rows are not paired")
+        d = b - a
+        mean, half = mean_interval(d)
+        out[k] = {"base": float(a.mean()), "other": float(b.mean()), "diff": mean, "interval": half,
+                  "lower": int((d < 0).sum()), "reps": len(d)}  # fmt: skip
+    return out
+
+
+def format_paired(diffs: dict[str, dict], base_name: str, other_name: str) -> str:
+    """The paired table; * marks a difference whose 95% interval excludes 0."""
+    heads = dict(COLUMNS)
+    lines = [f"| Metric | {base_name} | {other_name} | difference (95%) | lower in |", "|---|---|---|---|---|"]
+    for k, d in diffs.items():
+        star = " *" if abs(d["diff"]) > d["interval"] else ""
+        lines.append(f"| {heads.get(k, k)} | {d['base']:.4f} | {d['other']:.4f} | "
+                     f"{d['diff']:+.4f} ± {d['interval']:.4f}{star} | {d['lower']} of {d['reps']} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
 
 
 def physical_measures(motion: np.ndarray, skeleton: Skeleton, scale: float, fps: float) -> dict[str, float]:
