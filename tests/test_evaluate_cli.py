@@ -197,6 +197,7 @@ def test_compare_prints_paired_differences(tmp_path, capsys):
         ("row", "no row 'nope' \\(rows: 'Real data', 'model'\\)"),
         ("corrupt", "b.json: not a results file"),
         ("missing", "b.json: no such file"),
+        ("no replications", "b.json: row 'model' has no per-replication values"),
     ],
 )
 def test_compare_refuses_rows_that_are_not_paired(tmp_path, capsys, problem, match):
@@ -206,6 +207,10 @@ def test_compare_refuses_rows_that_are_not_paired(tmp_path, capsys, problem, mat
         _results(tmp_path / "b", 1 if problem == "seed" else 0, [0.3, 0.2] if problem == "reps" else [0.3, 0.2, 0.4])
     elif problem == "corrupt":
         b.write_text("{not json")
+    elif problem == "no replications":
+        data = json.loads(a.read_text())
+        del data["rows"][-1]["replications"]  # a summary only, as a hand-made file might be
+        b.write_text(json.dumps(data))
     extra = ["--row", "nope"] if problem == "row" else []
     assert main(["compare", str(a), str(b), *extra]) == 1
     err = capsys.readouterr().err.strip()

@@ -197,12 +197,13 @@ def _load_results(path: str) -> dict:
 
 
 def _pick_row(data: dict, name: str | None, path: str) -> dict:
-    if name is None:
-        return data["rows"][-1]  # the last source: with one model per file, the model's row
-    for row in data["rows"]:
-        if row.get("name") == name:
-            return row
-    raise MotionGenError(f"{path}: no row {name!r} (rows: {', '.join(repr(r.get('name')) for r in data['rows'])})")
+    rows = data["rows"]
+    row = rows[-1] if name is None else next((r for r in rows if r.get("name") == name), None)  # default: the model
+    if row is None:
+        raise MotionGenError(f"{path}: no row {name!r} (rows: {', '.join(repr(r.get('name')) for r in rows)})")
+    if not isinstance(row.get("replications"), dict):
+        raise MotionGenError(f"{path}: row {row.get('name')!r} has no per-replication values")
+    return row
 
 
 def cmd_compare(args: argparse.Namespace) -> None:
