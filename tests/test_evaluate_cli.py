@@ -182,8 +182,8 @@ def test_compare_prints_paired_differences(tmp_path, capsys):
     assert main(["compare", str(a), str(b)]) == 0
     out = capsys.readouterr().out
     assert "stage2 minus stage1" in out
-    assert "| FID ↓ | 0.3000 | 0.2167 | -0.0833 ± " in out and "| 3 of 3 |" in out
-    assert "| Accuracy ↑ | 0.8000 | 0.8000 | +0.0000 ± 0.0000 | 0 of 3 |" in out
+    assert "| FID ↓ | 0.3000 | 0.2167 | -0.0833 ± " in out and "| 3 / 0 / 0 of 3 |" in out
+    assert "| Accuracy ↑ | 0.8000 | 0.8000 | +0.0000 ± 0.0000 | 0 / 3 / 0 of 3 |" in out
     # rows by name, here the Real data row of the same file against the model's
     assert main(["compare", str(a), str(a), "--base-row", "Real data"]) == 0
     assert "| FID ↓ | 0.0000 | 0.3000 | +0.3000 ± " in capsys.readouterr().out

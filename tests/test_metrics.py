@@ -175,7 +175,7 @@ def test_paired_differences_known_answer():
     diff = np.array([-0.1, -0.3, 0.1, -0.5])
     assert d["fid"]["diff"] == pytest.approx(diff.mean())
     assert d["fid"]["interval"] == pytest.approx(1.96 * diff.std() / 2)
-    assert (d["fid"]["lower"], d["fid"]["reps"]) == (3, 4)
+    assert (d["fid"]["lower"], d["fid"]["higher"], d["fid"]["reps"]) == (3, 1, 4)
     # the shared noise cancels: a constant gain has no interval, though each row's own is wide
     assert d["accuracy"]["diff"] == pytest.approx(0.1) and d["accuracy"]["interval"] == pytest.approx(0, abs=1e-12)
     assert mean_interval(base["accuracy"])[1] > 0.05

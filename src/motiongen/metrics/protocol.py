@@ -120,18 +120,19 @@ def paired_differences(base: dict[str, list[float]], other: dict[str, list[float
         d = b - a
         mean, half = mean_interval(d)
         out[k] = {"base": float(a.mean()), "other": float(b.mean()), "diff": mean, "interval": half,
-                  "lower": int((d < 0).sum()), "reps": len(d)}  # fmt: skip
+                  "lower": int((d < 0).sum()), "higher": int((d > 0).sum()), "reps": len(d)}  # fmt: skip
     return out
 
 
 def format_paired(diffs: dict[str, dict], base_name: str, other_name: str) -> str:
     """The paired table; * marks a difference whose 95% interval excludes 0."""
     heads = dict(COLUMNS)
-    lines = [f"| Metric | {base_name} | {other_name} | difference (95%) | lower in |", "|---|---|---|---|---|"]
+    head = f"| Metric | {base_name} | {other_name} | difference (95%) | lower / tied / higher in |"
+    lines = [head, "|---|---|---|---|---|"]
     for k, d in diffs.items():
         star = " *" if abs(d["diff"]) > d["interval"] else ""
         lines.append(f"| {heads.get(k, k)} | {d['base']:.4f} | {d['other']:.4f} | "
-                     f"{d['diff']:+.4f} ± {d['interval']:.4f}{star} | {d['lower']} of {d['reps']} |")  # fmt: skip
+                     f"{d['diff']:+.4f} ± {d['interval']:.4f}{star} | {d['lower']} / {d['reps'] - d['lower'] - d['higher']} / {d['higher']} of {d['reps']} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
