@@ -119,8 +119,8 @@ def paired_differences(base: dict[str, list[float]], other: dict[str, list[float
             raise MotionGenError(f"{k}: {len(b)} replications against {len(a)}; the rows are not paired")
         d = b - a
         mean, half = mean_interval(d)
-        out[k] = {"base": float(a.mean()), "other": float(b.mean()), "diff": mean, "interval": half,
-                  "lower": int((d < 0).sum()), "higher": int((d > 0).sum()), "reps": len(d)}  # fmt: skip
+        out[k] = {"base": float(a.mean()), "other": float(b.mean()), "diff": mean, "interval": half, "reps": len(d),
+                  "lower": int((d < 0).sum()), "tied": int((d == 0).sum()), "higher": int((d > 0).sum())}  # fmt: skip
     return out
 
 
@@ -131,8 +131,9 @@ def format_paired(diffs: dict[str, dict], base_name: str, other_name: str) -> st
     lines = [head, "|---|---|---|---|---|"]
     for k, d in diffs.items():
         star = " *" if abs(d["diff"]) > d["interval"] else ""
+        counts = f"{d['lower']} / {d['tied']} / {d['higher']} of {d['reps']}"
         lines.append(f"| {heads.get(k, k)} | {d['base']:.4f} | {d['other']:.4f} | "
-                     f"{d['diff']:+.4f} ± {d['interval']:.4f}{star} | {d['lower']} / {d['reps'] - d['lower'] - d['higher']} / {d['higher']} of {d['reps']} |")  # fmt: skip
+                     f"{d['diff']:+.4f} ± {d['interval']:.4f}{star} | {counts} |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
