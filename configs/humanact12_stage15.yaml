@@ -1,9 +1,11 @@
-# Stage 15 of the HumanAct12 model: 16,000 more steps from the stage-14 weights with stage 14's
+# Stage 15 of the HumanAct12 model: 10,000 more steps from the stage-14 weights with stage 14's
 # recipe (lr 2e-4 after 100 warm-up steps, cosine to 0, KL 1e-2, motion-flow weight 1.0), seed 14,
 # 2 processes under torchrun:
 #   torchrun --standalone --nproc_per_node 2 -m motiongen train --config configs/humanact12_stage15.yaml
-# The longest stage since stage 1: at ~0.0005 accuracy per 1,000 steps the gap to the published
-# 0.917 is not closed by 5,000-step stages inside one session. runs/humanact12_stage14 is the
+# The longest stage since stage 1 (16,000 steps at first; cut to 10,000 after 700 steps, before any
+# evaluation, when the machine gave 1.7 steps/s, so that it finishes inside the session). At
+# ~0.0005 accuracy per 1,000 steps, 5,000-step stages close the gap to the published 0.917 slowly.
+# runs/humanact12_stage14 is the
 # shipped weights (src/motiongen/pretrained/humanact12, which are stage 14's) copied into
 # runs/humanact12_stage14/checkpoint/ on a fresh checkout.
 # Rule, written before the run (the paired test of stages 13 and 14): it replaces stage 14 only if,
@@ -12,7 +14,7 @@
 # (mean minus half-width <= 0), both as printed by `motiongen compare`.
 base: humanact12_stage14.yaml
 train:
-  steps: 16000
+  steps: 10000
   seed: 14
   init_from: runs/humanact12_stage14
   out_dir: runs/humanact12_stage15
