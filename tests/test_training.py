@@ -10,6 +10,7 @@ import torch
 from safetensors.torch import load_file
 
 from motiongen.api import load_pretrained
+from motiongen.checkpoint import save_checkpoint
 from motiongen.errors import MotionGenError
 from motiongen.training.config import parse_overrides
 from motiongen.training.registry import load_checkpoint
@@ -188,6 +189,16 @@ def test_config_errors(tmp_path, humanact12_dir):
     with pytest.raises(MotionGenError, match="section.key"):
         parse_overrides(["steps=3"])
     assert _cfg("a2m", tmp_path, humanact12_dir, "train.lr=1e-3").train.lr == 1e-3
+
+
+def test_checkpoint_files_are_readable_by_others(tmp_path):
+    model = torch.nn.Linear(2, 2)
+    ckpt = save_checkpoint(tmp_path / "checkpoint", model, {"run": {}}, {"step": 0})
+    assert {f.name: f.stat().st_mode & 0o777 for f in ckpt.iterdir()} == {
+        "config.json": 0o644,
+        "model.safetensors": 0o644,
+        "trainer_state.pt": 0o644,
+    }
 
 
 def test_checkpoint_with_wrong_weights_is_refused(tmp_path, humanact12_dir):

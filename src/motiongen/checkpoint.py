@@ -43,6 +43,8 @@ def save_checkpoint(
         save_file(state, str(tmp / "model.safetensors"))
         if trainer_state is not None:
             torch.save(trainer_state, tmp / "trainer_state.pt")
+        for f in tmp.iterdir():  # safetensors writes its file private (0600); a run folder is for sharing
+            f.chmod(0o644)
         old = path.with_name(f".{path.name}.old")
         if path.exists():
             if old.exists():
