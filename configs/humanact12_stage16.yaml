@@ -6,6 +6,8 @@
 # against stage 15's row over the same 20 replications, its paired accuracy difference is positive
 # with the 95% interval above 0 and its paired FID difference is not significantly positive
 # (mean minus half-width <= 0), both as printed by `motiongen compare`.
+# On a fresh checkout, runs/humanact12_stage15/checkpoint/ is a copy of the shipped weights
+# (src/motiongen/pretrained/humanact12/{config.json,model.safetensors}, which are stage 15's).
 base: humanact12_stage15.yaml
 train:
   steps: 5000
