@@ -155,6 +155,26 @@ def test_evaluate_and_sample_take_a_temperature(setup, generator, capsys, monkey
     assert "temperature must be" in err and len(err.splitlines()) == 1 and not (tmp / "bad.json").exists()
 
 
+def test_evaluate_uses_the_models_default_temperature(setup, generator):
+    tmp, data, ev, ds, motion = setup
+    cfg = generator / "checkpoint" / "config.json"
+    meta = json.loads(cfg.read_text())
+    meta["run"]["model"]["temperature"] = 0.5  # as the shipped humanact12 model's config sets it
+    cfg.write_text(json.dumps(meta))
+    assert _run(data, ev, "--checkpoint", str(generator), "--out", str(tmp / "own")) == 0
+    own = json.loads((tmp / "own.json").read_text())
+    assert [r["name"] for r in own["rows"]] == ["Real data", "gen (temperature 0.5)"]
+    assert own["temperature"] is None and own["temperatures"] == {"gen (temperature 0.5)": 0.5}
+    assert _run(data, ev, "--checkpoint", str(generator), "--temperature", "0.5", "--out", str(tmp / "given")) == 0
+    given = json.loads((tmp / "given.json").read_text())
+    assert given["rows"][1]["replications"] == own["rows"][1]["replications"]
+    assert _run(data, ev, "--checkpoint", str(generator), "--temperature", "1", "--out", str(tmp / "one")) == 0
+    one = json.loads((tmp / "one.json").read_text())
+    assert [r["name"] for r in one["rows"]] == ["Real data", "gen"] and one["rows"][1]["replications"] != own["rows"][
+        1
+    ]["replications"]
+
+
 def test_interpolate_writes_strip_and_animation(setup, generator):
     tmp, data, ev, ds, motion = setup
     argv = ["interpolate", "--checkpoint", str(generator), "--from", "walk", "--to", "sit", "--steps", "3"]

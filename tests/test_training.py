@@ -61,6 +61,22 @@ def test_sampling_temperature(tmp_path, humanact12_dir):
             gen.sample_labels(labels, 8, seed=2, temperature=bad)
 
 
+def test_default_temperature_from_the_config(tmp_path, humanact12_dir):
+    """model.temperature is what sampling uses when no temperature is given; training ignores it."""
+    t = train(_cfg("a2m", tmp_path / "a", humanact12_dir, "model.temperature=0.5"), quiet=True)
+    t1 = train(_cfg("a2m", tmp_path / "b", humanact12_dir), quiet=True)
+    assert [h["loss"] for h in t.history] == [h["loss"] for h in t1.history]
+    gen, labels = load_pretrained(tmp_path / "a"), np.array([0, 1, 1])
+    assert gen.temperature == 0.5 and load_pretrained(tmp_path / "b").temperature == 1.0
+    default = gen.sample_labels(labels, 8, seed=2)
+    assert np.array_equal(default, gen.sample_labels(labels, 8, seed=2, temperature=0.5))
+    assert not np.allclose(default, gen.sample_labels(labels, 8, seed=2, temperature=1.0))
+    assert np.array_equal(load_pretrained(tmp_path / "b").sample_labels(labels, 8, seed=2),
+                          gen.sample_labels(labels, 8, seed=2, temperature=1.0))  # fmt: skip
+    with pytest.raises(MotionGenError, match="model.temperature must be"):
+        train(_cfg("a2m", tmp_path / "c", humanact12_dir, "model.temperature=-1"), quiet=True)
+
+
 def test_velocity_loss_term(tmp_path, humanact12_dir):
     """model.velocity_weight adds GlocalNet's motion-flow term; 0 (the published loss) leaves it out."""
     t = train(_cfg("a2m", tmp_path, humanact12_dir, "model.velocity_weight=2.0"), quiet=True)

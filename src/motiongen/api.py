@@ -67,9 +67,11 @@ class Generator:
         initial_pose: np.ndarray | None = None,
         noise: dict | None = None,
         action_weights: np.ndarray | None = None,
-        temperature: float = 1.0,
+        temperature: float | None = None,
     ) -> np.ndarray:
-        """Motions (N, length, J, 3) in dataset units for action indices (N,); same seed, same motions."""
+        """Motions (N, length, J, 3) in dataset units for action indices (N,); same seed, same motions.
+
+        `temperature` None samples at the model's default (`model.temperature` in its config.json)."""
         g = torch.Generator().manual_seed(int(seed))
         out = []
         for i in range(0, len(labels), batch_size):
@@ -84,9 +86,21 @@ class Generator:
             out.append(x.numpy() / self.scale)
         return np.concatenate(out).astype(np.float32)
 
-    def sample(self, actions: list[str | int] | str, num: int = 1, length: int = 60, seed: int = 0) -> np.ndarray:
+    @property
+    def temperature(self) -> float:
+        """The default sampling temperature: 1.0 samples the learned prior as published."""
+        return float(self.model.config.temperature)
+
+    def sample(
+        self,
+        actions: list[str | int] | str,
+        num: int = 1,
+        length: int = 60,
+        seed: int = 0,
+        temperature: float | None = None,
+    ) -> np.ndarray:
         labels = np.repeat(self.action_indices(actions), num)
-        return self.sample_labels(labels, length, seed)
+        return self.sample_labels(labels, length, seed, temperature=temperature)
 
 
 def load_pretrained(name_or_path: str | Path) -> Generator:

@@ -150,7 +150,8 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     from motiongen.metrics.protocol import FileSource, ModelSource, format_markdown, run_protocol, write_results
     from motiongen.models.a2m import check_temperature
 
-    check_temperature(args.temperature)  # before the data and the real row, not at the first sample
+    if args.temperature is not None:
+        check_temperature(args.temperature)  # before the data and the real row, not at the first sample
     ds, ev = _load_eval_data(args)
     counts = ds.class_counts()
     samples, checkpoints = args.samples or [], args.checkpoint or []
@@ -163,23 +164,27 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         src = FileSource(name, mf)
         src.check(counts, f)
         sources.append(src)
-    tau = args.temperature
+    temperatures = {}
     for c, name in zip(checkpoints, names[len(samples) :]):
         gen = load_pretrained(c)
         if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
             raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
+        tau = gen.temperature if args.temperature is None else args.temperature
 
-        def draw(labels, length, seed, g=gen):
+        def draw(labels, length, seed, g=gen, tau=tau):
             return g.sample_labels(labels, length, seed, temperature=tau)
 
-        sources.append(ModelSource(name if tau == 1.0 else f"{name} (temperature {tau:g})", draw))
+        row = name if tau == 1.0 else f"{name} (temperature {tau:g})"
+        temperatures[row] = tau
+        sources.append(ModelSource(row, draw))
     rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, sources, args.reps, args.seed,
                         with_mmd=not args.no_mmd, progress=not args.quiet)  # fmt: skip
     title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
     print(format_markdown(rows, title))
     if args.out:
         info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed,
-                "temperature": tau, "action_names": list(ds.action_names)}  # fmt: skip
+                "temperature": args.temperature, "temperatures": temperatures,
+                "action_names": list(ds.action_names)}  # fmt: skip
         js, md = write_results(rows, args.out, info)
         print(f"wrote {js} and {md}")
 
@@ -280,7 +285,10 @@ def cmd_demo(args: argparse.Namespace) -> None:
 
 
 # ---- parser --------------------------------------------------------------------------------------
-TEMPERATURE_HELP = "scale of the latent noise's std (1: the learned prior, as published; <1: less diverse)"
+TEMPERATURE_HELP = (
+    "scale of the latent noise's std (1: the learned prior, as published; <1: less diverse); "
+    "default: the model's own (model.temperature in its config.json)"
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -338,7 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=0, help="replication r uses seed + r")
     ev.add_argument("--out", help="write OUT.json and OUT.md")
     ev.add_argument("--no-mmd", action="store_true", help="skip MMD_avg/MMD_seq")
-    ev.add_argument("--temperature", type=float, default=1.0, help=TEMPERATURE_HELP)
+    ev.add_argument("--temperature", type=float, default=None, help=TEMPERATURE_HELP)
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=cmd_evaluate)
 
@@ -355,7 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--num", type=int, default=1, help="motions per action")
     sm.add_argument("--length", type=int, default=60, help="frames per motion")
     sm.add_argument("--seed", type=int, default=0)
-    sm.add_argument("--temperature", type=float, default=1.0, help=TEMPERATURE_HELP)
+    sm.add_argument("--temperature", type=float, default=None, help=TEMPERATURE_HELP)
     sm.add_argument("--out", required=True, help="the motion file (.npz) to write")
     sm.add_argument("--gif", help="also a grid animation (.gif)")
     sm.add_argument("--mp4", help="also a grid video (.mp4)")

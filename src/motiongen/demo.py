@@ -16,7 +16,7 @@ PAGE = """<!doctype html>
 img,video{{max-width:100%;border:1px solid #ddd}} td{{padding:2px 10px}}</style></head>
 <body><h1>motiongen demo</h1>
 <p>One motion per action, {n} actions, {length} frames at {fps:g} fps, sampled from the shipped
-model <code>{model}</code> (seed {seed}). Blue: left side, red: right side.</p>
+model <code>{model}</code> (seed {seed}, sampling temperature {temperature:g}). Blue: left side, red: right side.</p>
 <h2>Animation</h2><img src="grid.gif" alt="grid animation of the sampled motions">
 <h2>Video</h2><video src="grid.mp4" controls loop muted></video>
 <h2>Filmstrip</h2><img src="filmstrip.png" alt="every 10th frame of each motion">
@@ -43,7 +43,13 @@ def make_demo(out: str | Path = "demo", checkpoint: str = "humanact12", seed: in
         for i, (a, f) in enumerate(zip(labels, bvh))
     )
     page = PAGE.format(
-        n=len(labels), length=length, fps=gen.fps, model=html.escape(str(checkpoint)), seed=seed, rows=rows
+        n=len(labels),
+        length=length,
+        fps=gen.fps,
+        model=html.escape(str(checkpoint)),
+        seed=seed,
+        temperature=gen.temperature,
+        rows=rows,
     )
     (out / "index.html").write_text(page)
     print(f"sampled and rendered {len(labels)} motions in {time.perf_counter() - t0:.1f} s")

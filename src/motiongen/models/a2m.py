@@ -55,6 +55,7 @@ class A2MConfig:
     representation: Literal["positions", "lie"] = "positions"
     root_weight: float = 0.8  # lie only: weight of the root trajectory's reconstruction term
     velocity_weight: float = 0.0  # motion-flow term (GlocalNet's); 0 = the published loss
+    temperature: float = 1.0  # default sampling temperature (sample, evaluate, the API); training ignores it
 
 
 class GaussianGRU(nn.Module):
@@ -139,14 +140,15 @@ def gaussian_kl(mu: torch.Tensor, logvar: torch.Tensor, mu_p: torch.Tensor, logv
     return 0.5 * (logvar_p - logvar + (logvar.exp() + (mu - mu_p) ** 2) / logvar_p.exp() - 1).sum(-1)
 
 
-def check_temperature(temperature: float) -> None:
+def check_temperature(temperature: float, name: str = "temperature") -> None:
     if not (np.isfinite(temperature) and temperature >= 0):
-        raise MotionGenError(f"temperature must be a finite number >= 0, not {temperature}")
+        raise MotionGenError(f"{name} must be a finite number >= 0, not {temperature}")
 
 
 class ActionToMotion(nn.Module):
     def __init__(self, cfg: A2MConfig, num_joints: int, num_classes: int, skeleton: Skeleton):
         super().__init__()
+        check_temperature(cfg.temperature, "model.temperature")
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
         lie = cfg.representation == "lie"
         D = num_joints * 3 + 3 * lie  # lie: root position + one axis-angle per joint
@@ -265,15 +267,16 @@ class ActionToMotion(nn.Module):
         noise: dict[str, torch.Tensor] | None = None,
         action_weights: torch.Tensor | None = None,
         initial_pose: torch.Tensor | None = None,
-        temperature: float = 1.0,
+        temperature: float | None = None,
     ) -> torch.Tensor:
         """Motions (B, T, J, 3) for actions (B,), frame by frame from the prior.
 
         `noise` (from make_noise) fixes the randomness; `action_weights` (B, C) replaces the one-hot
         action (interpolation across classes); `initial_pose` (B, J, 3), root-offset, is frame 1.
         `temperature` scales the standard deviation of every latent draw (1.0 samples the learned
-        prior as published; below 1 trades diversity for typical motion).
+        prior as published; below 1 trades diversity for typical motion); None: the config's.
         """
+        temperature = self.config.temperature if temperature is None else temperature
         check_temperature(temperature)
         self.eval()
         B = len(action)
