@@ -159,7 +159,7 @@ def test_evaluate_uses_the_models_default_temperature(setup, generator):
     tmp, data, ev, ds, motion = setup
     cfg = generator / "checkpoint" / "config.json"
     meta = json.loads(cfg.read_text())
-    meta["run"]["model"]["temperature"] = 0.5  # as the shipped humanact12 model's config sets it
+    meta["run"]["model"]["temperature"] = 0.5  # a default carried by the checkpoint, as `model.temperature=0.5` sets it
     cfg.write_text(json.dumps(meta))
     assert _run(data, ev, "--checkpoint", str(generator), "--out", str(tmp / "own")) == 0
     own = json.loads((tmp / "own.json").read_text())
