@@ -159,7 +159,7 @@ def test_evaluate_uses_the_models_default_temperature(setup, generator):
     tmp, data, ev, ds, motion = setup
     cfg = generator / "checkpoint" / "config.json"
     meta = json.loads(cfg.read_text())
-    meta["run"]["model"]["temperature"] = 0.5  # a default carried by the checkpoint, as `model.temperature=0.5` sets it
+    meta["run"]["model"]["temperature"] = 0.5  # what training with model.temperature=0.5 records
     cfg.write_text(json.dumps(meta))
     assert _run(data, ev, "--checkpoint", str(generator), "--out", str(tmp / "own")) == 0
     own = json.loads((tmp / "own.json").read_text())
@@ -170,9 +170,8 @@ def test_evaluate_uses_the_models_default_temperature(setup, generator):
     assert given["rows"][1]["replications"] == own["rows"][1]["replications"]
     assert _run(data, ev, "--checkpoint", str(generator), "--temperature", "1", "--out", str(tmp / "one")) == 0
     one = json.loads((tmp / "one.json").read_text())
-    assert [r["name"] for r in one["rows"]] == ["Real data", "gen"] and one["rows"][1]["replications"] != own["rows"][
-        1
-    ]["replications"]
+    assert [r["name"] for r in one["rows"]] == ["Real data", "gen"]
+    assert one["rows"][1]["replications"] != own["rows"][1]["replications"]
 
 
 def test_interpolate_writes_strip_and_animation(setup, generator):
