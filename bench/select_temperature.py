@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import write  # noqa: E402
+from common import RESULTS, write  # noqa: E402
 
 GRID = [1.0, 0.95, 0.9, 0.85, 0.8, 0.75, 0.7, 0.65, 0.6, 0.55, 0.5]
 EVALUATORS = ["shipped", "seed2"]
@@ -36,7 +36,7 @@ def check(path: Path) -> dict:
 
 def main() -> None:
     p = argparse.ArgumentParser()
-    p.add_argument("--dir", default=str(Path(__file__).parent / "results" / "temperature_selection"))
+    p.add_argument("--dir", default=str(RESULTS / "temperature_selection"))
     args = p.parse_args()
     table = {t: {e: check(Path(args.dir) / f"{e}_T{t:g}.json") for e in EVALUATORS} for t in GRID}
     passing = [t for t in GRID if all(c["ok"] for c in table[t].values())]
@@ -53,8 +53,7 @@ def main() -> None:
     verdict = f"chosen temperature: {chosen:g}" + ("" if passing else " (no grid point met the rule)")
     print("\n".join(lines) + "\n\n" + verdict)
     write("temperature_selection", {"grid": table, "passing": passing, "chosen": chosen})
-    out = Path(__file__).parent / "results" / "temperature_selection.md"
-    out.write_text("\n".join(lines) + f"\n\n{verdict}\n")
+    (RESULTS / "temperature_selection.md").write_text("\n".join(lines) + f"\n\n{verdict}\n")
 
 
 if __name__ == "__main__":
