@@ -10,9 +10,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 from common import data_root, peak_rss_mb, write  # noqa: E402
 
 from motiongen.data import load_dataset  # noqa: E402
-from motiongen.training.registry import build_model  # noqa: E402
+from motiongen.models import build_model  # noqa: E402
 from motiongen.training.run import data_facts, resolve_config  # noqa: E402
-from motiongen.training.trainer import Trainer, WindowBatcher  # noqa: E402
+from motiongen.training.trainer import Trainer  # noqa: E402
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 # (row name, config, overrides)
@@ -31,7 +31,7 @@ def main(steps: int = 60) -> None:
     for name, config, overrides in RUNS:
         cfg = resolve_config(str(CONFIGS / f"{config}.yaml"), ["train.threads=0", *overrides], None)
         model = build_model(cfg.model, data_facts(ds, cfg))
-        trainer = Trainer(model, cfg.train, WindowBatcher(ds, 60, 1.0, 0.0, 0, "cpu"), {})
+        trainer = Trainer(model, cfg.train, ds.batcher(60, 1.0, False, 0, "cpu"), {})
         trainer.train_step(0)  # warm-up
         t = time.perf_counter()
         for s in range(1, steps + 1):

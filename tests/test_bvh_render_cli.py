@@ -9,7 +9,7 @@ import pytest
 from conftest import random_motion
 from motiongen.cli import main
 from motiongen.data import load_dataset, save_motions
-from motiongen.data.bvh import read_bvh, write_bvh
+from motiongen.data.bvh import read_bvh, read_bvh_skeleton, write_bvh
 from motiongen.errors import MotionGenError
 from motiongen.render import render_file
 from motiongen.skeleton import Skeleton, get_skeleton
@@ -36,7 +36,7 @@ def test_bvh_roundtrip_through_bvhio(tmp_path, name):
     y, s, fps = read_bvh(tmp_path / "m.bvh")
     assert fps == pytest.approx(20) and s.num_joints == sk.num_joints
     assert np.abs(y[:, [s.joint_names.index(n) for n in sk.joint_names]] - x).max() < 1e-4
-    assert Skeleton.from_bvh(tmp_path / "m.bvh").mirror_pairs  # left/right guessed from names
+    assert read_bvh_skeleton(tmp_path / "m.bvh", recognise=False).mirror_pairs  # left/right guessed from names
 
 
 def test_malformed_bvh(tmp_path):

@@ -13,8 +13,9 @@ from motiongen.api import load_pretrained
 from motiongen.checkpoint import save_checkpoint
 from motiongen.errors import MotionGenError
 from motiongen.training.config import parse_overrides
-from motiongen.training.registry import load_checkpoint
+from motiongen.models.registry import load_checkpoint
 from motiongen.training.run import resolve_config, train
+from motiongen.training.trainer import HookBase
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "tiny"
@@ -131,7 +132,7 @@ def test_periodic_evaluation_logs_protocol_metrics(tmp_path, humanact12_dir):
         train(_cfg("a2m", tmp_path / "r2", humanact12_dir, "train.eval_every=3"), quiet=True)
 
 
-class _KillAfter:
+class _KillAfter(HookBase):
     """Simulates a run killed after `step` steps (the checkpoint of step 3 is on disk)."""
 
     def __init__(self, step):
@@ -191,7 +192,7 @@ def test_same_seed_same_result_other_seed_differs(tmp_path, humanact12_dir):
 
 def test_optimiser_settings_come_from_the_config(tmp_path, humanact12_dir):
     trainer = train(_cfg("a2m", tmp_path, humanact12_dir, "train.eps=1e-10", "train.weight_decay=1e-5"), quiet=True)
-    group = trainer.optimizer.param_groups[0]
+    group = trainer.stepper.optimizer.param_groups[0]
     assert group["eps"] == 1e-10 and group["weight_decay"] == 1e-5
 
 

@@ -14,16 +14,30 @@ import numpy as np
 import torch
 
 from motiongen.errors import MotionGenError
+from motiongen.models.base import MotionGenerator, sample_motions
+from motiongen.models.registry import load_checkpoint
 from motiongen.skeleton import Skeleton
-from motiongen.training.registry import load_checkpoint
 
 
 @dataclass
 class Generator:
-    """A trained model with the data facts it needs to speak in dataset units and action names."""
+    """A trained generator with the data facts it needs to speak in dataset units and action names.
 
-    model: torch.nn.Module
+    Sampling options are the model's own (`model.sample_options`, e.g. a2m's `temperature`): pass
+    them as keywords; `gen.options` holds their defaults (also readable as `gen.NAME`)."""
+
+    model: MotionGenerator
     meta: dict
+
+    @property
+    def options(self) -> dict:
+        """The model's sampling options with their defaults (from its config)."""
+        return self.model.resolve_options({})
+
+    def __getattr__(self, name: str):
+        if name not in ("model", "meta") and name in self.model.option_names():
+            return self.options[name]
+        raise AttributeError(name)
 
     @property
     def action_names(self) -> list[str]:
@@ -67,52 +81,31 @@ class Generator:
         initial_pose: np.ndarray | None = None,
         noise: dict | None = None,
         action_weights: np.ndarray | None = None,
-        temperature: float | None = None,
+        **options,
     ) -> np.ndarray:
         """Motions (N, length, J, 3) in dataset units for action indices (N,); same seed, same motions.
 
-        `temperature` None samples at the model's default (`model.temperature` in its config.json)."""
-        g = torch.Generator().manual_seed(int(seed))
-        out = []
-        for i in range(0, len(labels), batch_size):
-            sl = slice(i, i + batch_size)
-            a = torch.as_tensor(labels[sl], dtype=torch.long)
-            nz = self.model.make_noise(len(a), length, g) if noise is None else {k: v[sl] for k, v in noise.items()}
-            init = None
-            if initial_pose is not None:
-                init = torch.tensor(np.broadcast_to(initial_pose * self.scale, (len(a),) + initial_pose.shape[-2:]))
-            w = None if action_weights is None else torch.as_tensor(action_weights[sl])
-            x = self.model.sample(a, length, noise=nz, action_weights=w, initial_pose=init, temperature=temperature)
-            out.append(x.numpy() / self.scale)
-        return np.concatenate(out).astype(np.float32)
+        `initial_pose` (J, 3) or (K, J, 3), root-offset: the first frame(s) of every motion. An
+        option left out or None samples at the model's default (e.g. `model.temperature`)."""
+        return sample_motions(self.model, np.asarray(labels), length, seed, self.scale, batch_size, initial_pose,
+                              noise, action_weights, **options)  # fmt: skip
 
-    @property
-    def temperature(self) -> float:
-        """The default sampling temperature: 1.0 samples the learned prior as published."""
-        return float(self.model.config.temperature)
-
-    def sample(
-        self,
-        actions: list[str | int] | str,
-        num: int = 1,
-        length: int = 60,
-        seed: int = 0,
-        temperature: float | None = None,
-    ) -> np.ndarray:
+    def sample(self, actions: list[str | int] | str, num: int = 1, length: int = 60, seed: int = 0, **options):
+        """Motions (len(actions) * num, length, J, 3) in dataset units, `num` per action in turn."""
         labels = np.repeat(self.action_indices(actions), num)
-        return self.sample_labels(labels, length, seed, temperature=temperature)
+        return self.sample_labels(labels, length, seed, **options)
 
 
 def load_pretrained(name_or_path: str | Path) -> Generator:
     """A shipped model by name ('humanact12', 'cmu') or any checkpoint/run folder."""
     model, meta = load_checkpoint(name_or_path)
-    if not hasattr(model, "sample"):
+    if not isinstance(model, MotionGenerator):
         raise MotionGenError(f"{name_or_path}: holds a {type(model).__name__}, not a generator")
     return Generator(model, meta)
 
 
 def interpolate(
-    gen: Generator, start: str, end: str | None, steps: int, length: int, seed: int
+    gen: Generator, start: str, end: str | None, steps: int, length: int, seed: int, **options
 ) -> tuple[np.ndarray, list[str]]:
     """Motions (steps, length, J, 3) morphing between two noise samples of one class (end=None)
     or, with the same noise, from class `start` to class `end` (blending the action vector)."""
@@ -134,7 +127,7 @@ def interpolate(
         noise = {k: v.expand(steps, *v.shape[1:]).clone() for k, v in na.items()}
         titles = [f"{gen.action_names[a]}→{gen.action_names[b]} {x:.2f}" for x in alphas]
     labels = np.full(steps, a)
-    return gen.sample_labels(labels, length, seed, noise=noise, action_weights=weights), titles
+    return gen.sample_labels(labels, length, seed, noise=noise, action_weights=weights, **options), titles
 
 
 def write_samples(

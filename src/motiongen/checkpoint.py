@@ -1,9 +1,11 @@
 """Checkpoint directories: config.json + model.safetensors (+ trainer_state.pt to resume).
 
 This module knows the folder layout and nothing about models: building a model from config.json
-is the registry's job (`motiongen.training.registry.load_checkpoint`).
+is the registry's job (`motiongen.models.registry.load_checkpoint`).
 
-A training run's folder holds `checkpoint/` (replaced whole at each save) beside its logs.
+A training run's folder holds `checkpoint/` (replaced whole at each save) beside its logs; a
+recipe's run folder holds `recipe.json` and one such folder per phase, and stands for its last
+phase's checkpoint.
 
 config.json carries everything needed to rebuild the model: the resolved run config, the data
 facts the model was sized from (joints, classes, skeleton, label names, fps, scale, length) and
@@ -66,6 +68,15 @@ def resolve_checkpoint(name_or_path: str | Path) -> Path:
         return p
     if (p / "checkpoint" / "config.json").exists():  # a training run's folder
         return p / "checkpoint"
+    if (p / "recipe.json").exists():  # a recipe's run folder: its last phase that has a checkpoint
+        try:
+            names = [ph["name"] for ph in json.loads((p / "recipe.json").read_text())["phases"]]
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise MotionGenError(f"{p / 'recipe.json'}: not a readable recipe record ({e})") from None
+        for i in reversed(range(len(names))):
+            ckpt = p / f"{i + 1:02d}_{names[i]}" / "checkpoint"
+            if (ckpt / "config.json").exists():
+                return ckpt
     if (PRETRAINED / str(name_or_path) / "config.json").exists():
         return PRETRAINED / str(name_or_path)
     shipped = (

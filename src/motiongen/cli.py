@@ -92,22 +92,32 @@ def cmd_render(args: argparse.Namespace) -> None:
 
 # ---- training ------------------------------------------------------------------------------------
 def cmd_train(args: argparse.Namespace) -> None:
-    from motiongen.training.run import resolve_config, train
+    from motiongen.training.recipe import recipe_root
+    from motiongen.training.run import resolve_phases, train, train_phases
 
-    cfg = resolve_config(args.config, args.overrides, args.resume)
-    trainer = train(cfg, resume=args.resume)
-    if trainer.rank == 0:
-        print(f"trained {cfg.model.name} to step {trainer.step}; checkpoint in {cfg.train.out_dir}")
+    phases = resolve_phases(args.config, args.overrides, args.resume)
+    if args.resume and len(phases) == 1 and recipe_root(phases) is None:  # a one-run folder: continue it
+        cfg = phases[0].config
+        result = train(cfg, resume=args.resume)
+    else:
+        result = train_phases(phases, args.config or args.resume, until=args.until)
+        cfg = phases[-1].config if args.until is None else next(p.config for p in phases if p.name == args.until)
+    if result is None:
+        print(f"nothing to train: every phase is done; checkpoint in {cfg.train.out_dir}")
+    elif getattr(result, "rank", 0) == 0:
+        what = f"to step {result.step}" if hasattr(result, "step") else "(fitted)"
+        print(f"trained {cfg.model.name} {what}; checkpoint in {cfg.train.out_dir}")
 
 
 # ---- evaluation ----------------------------------------------------------------------------------
 def cmd_evaluator_train(args: argparse.Namespace) -> None:
     from motiongen.data import detect_format, load_dataset
-    from motiongen.metrics.evaluator import protocol_defaults
+    from motiongen.metrics.evaluator import dataset_protocol
     from motiongen.training.run import resolve_config, train
 
     ds = load_dataset(_data_path(args.data))
-    length, scale = protocol_defaults(ds.skeleton.name)
+    proto = dataset_protocol(ds.skeleton.name)
+    length, scale = proto.length, proto.scale
     base = Path(__file__).resolve().parent / "configs" / "evaluator.yaml"
     overrides = [f"data.path={args.data}", f"data.format={detect_format(args.data)}", f"data.length={length}",
                  f"data.scale={scale}", f"train.out_dir={args.out}", *args.overrides]  # fmt: skip
@@ -118,16 +128,10 @@ def cmd_evaluator_train(args: argparse.Namespace) -> None:
 
 def _load_eval_data(args: argparse.Namespace):
     from motiongen.data import load_dataset
-    from motiongen.metrics.evaluator import load_evaluator
+    from motiongen.metrics.protocol import evaluator_for
 
     ds = load_dataset(_data_path(args.data))
-    name = args.evaluator or {"smpl24": "humanact12", "cmu20": "cmu"}.get(ds.skeleton.name)
-    if name is None:
-        raise MotionGenError(f"no shipped evaluator for skeleton {ds.skeleton.name}: pass --evaluator")
-    ev = load_evaluator(name, ds.skeleton.num_joints, ds.num_classes, ds.skeleton.name)
-    if ev.action_names is not None and list(ev.action_names) != list(ds.action_names):
-        raise MotionGenError(f"{ev.source}: evaluator classes {ev.action_names} differ from the data's")
-    return ds, ev
+    return ds, evaluator_for(ds, args.evaluator)
 
 
 def _row_names(paths: list[str]) -> list[str]:
@@ -147,44 +151,44 @@ def _row_names(paths: list[str]) -> list[str]:
 def cmd_evaluate(args: argparse.Namespace) -> None:
     from motiongen.api import load_pretrained
     from motiongen.data import load_motions
-    from motiongen.metrics.protocol import FileSource, ModelSource, format_markdown, run_protocol, write_results
-    from motiongen.models.a2m import check_temperature
+    from motiongen.metrics.protocol import ModelSource, check_file_source, evaluate, format_markdown, write_results
 
-    if args.temperature is not None:
-        check_temperature(args.temperature)  # before the data and the real row, not at the first sample
-    ds, ev = _load_eval_data(args)
-    counts = ds.class_counts()
+    if args.reps < 1:
+        raise MotionGenError(f"--reps must be at least 1, not {args.reps}")
     samples, checkpoints = args.samples or [], args.checkpoint or []
     names = _row_names([*samples, *checkpoints])
+    gens = [load_pretrained(c) for c in checkpoints]
+    given = _model_options(gens, args.model_options, "evaluate")
+    # each model's options, checked before any data is loaded (a bad value costs no waiting)
+    resolved = [g.model.resolve_options({k: v for k, v in given.items() if k in g.model.option_names()}) for g in gens]
+    ds, ev = _load_eval_data(args)
     sources = []
     for f, name in zip(samples, names[: len(samples)]):
-        mf = load_motions(f, skeleton=ds.skeleton)
-        if mf.action_names != ds.action_names:
-            raise MotionGenError(f"{f}: action names {mf.action_names} differ from the data's {ds.action_names}")
-        src = FileSource(name, mf)
-        src.check(counts, f)
-        sources.append(src)
-    temperatures = {}
-    for c, name in zip(checkpoints, names[len(samples) :]):
-        gen = load_pretrained(c)
+        sources.append(check_file_source(ds, load_motions(f, skeleton=ds.skeleton), name, f))
+    row_options = {}
+    for c, name, gen, opts in zip(checkpoints, names[len(samples) :], gens, resolved):
         if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
             raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
-        tau = gen.temperature if args.temperature is None else args.temperature
 
-        def draw(labels, length, seed, g=gen, tau=tau):
-            return g.sample_labels(labels, length, seed, temperature=tau)
+        def draw(labels, length, seed, g=gen, opts=opts):
+            return g.sample_labels(labels, length, seed, **opts)
 
-        row = name if tau == 1.0 else f"{name} (temperature {tau:g})"
-        temperatures[row] = tau
+        # a row is named by the options at which it samples, where they differ from the config's defaults
+        plain = type(gen.model.config)()
+        changed = {k: v for k, v in opts.items() if v != getattr(plain, k)}
+        row = name + (" (" + ", ".join(f"{k} {v:g}" for k, v in changed.items()) + ")" if changed else "")
+        row_options[row] = opts
         sources.append(ModelSource(row, draw))
-    rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, sources, args.reps, args.seed,
-                        with_mmd=not args.no_mmd, progress=not args.quiet)  # fmt: skip
+    rows = evaluate(ds, ev, sources, args.reps, args.seed, with_mmd=not args.no_mmd, progress=not args.quiet)
     title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
     print(format_markdown(rows, title))
     if args.out:
         info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed,
-                "temperature": args.temperature, "temperatures": temperatures,
                 "action_names": list(ds.action_names)}  # fmt: skip
+        for opt in sorted({k for o in row_options.values() for k in o} | set(given)):
+            # per option: the value given on the command line, and each model row's ("temperature", "temperatures")
+            info[opt] = given.get(opt)
+            info[opt + "s"] = {r: o[opt] for r, o in row_options.items() if opt in o}
         js, md = write_results(rows, args.out, info)
         print(f"wrote {js} and {md}")
 
@@ -255,11 +259,12 @@ def cmd_sample(args: argparse.Namespace) -> None:
     from motiongen.api import load_pretrained, write_samples
 
     gen = load_pretrained(args.checkpoint)
+    options = _model_options([gen], args.model_options, "sample")
     labels = np.repeat(
         gen.action_indices([a.strip() for a in args.action.split(",")] if args.action != "all" else "all"), args.num
     )
     init = _initial_pose(args.initial_pose, gen.skeleton)
-    motion = gen.sample_labels(labels, args.length, args.seed, initial_pose=init, temperature=args.temperature)
+    motion = gen.sample_labels(labels, args.length, args.seed, initial_pose=init, **options)
     for f in write_samples(gen, motion, labels, args.out, args.gif, args.mp4, args.png, args.bvh):
         print(f"wrote {f}")
 
@@ -269,7 +274,8 @@ def cmd_interpolate(args: argparse.Namespace) -> None:
     from motiongen.data.motionfile import with_extension
 
     gen = load_pretrained(args.checkpoint)
-    motion, titles = interpolate(gen, args.start, args.end, args.steps, args.length, args.seed)
+    options = _model_options([gen], args.model_options, "interpolate")
+    motion, titles = interpolate(gen, args.start, args.end, args.steps, args.length, args.seed, **options)
     labels = gen.action_indices([args.start] * args.steps)
     out = {ext: with_extension(args.out, ext, (".npz", ".gif", ".png")) for ext in (".npz", ".gif", ".png")}
     files = write_samples(gen, motion, labels, out[".npz"], gif=out[".gif"], png=out[".png"], titles=titles)
@@ -278,19 +284,44 @@ def cmd_interpolate(args: argparse.Namespace) -> None:
 
 
 def cmd_demo(args: argparse.Namespace) -> None:
+    from motiongen.api import load_pretrained
     from motiongen.demo import make_demo
 
-    index = make_demo(args.out, args.checkpoint, args.seed)
+    options = _model_options([load_pretrained(args.checkpoint)], args.model_options, "demo")
+    index = make_demo(args.out, args.checkpoint, args.seed, **options)
     print(f"demo written to {index.parent.resolve()}/ (open {index.resolve()})")
 
 
-# ---- parser --------------------------------------------------------------------------------------
-TEMPERATURE_HELP = (
-    "scale of the latent noise's std (1: the learned prior, as published; <1: less diverse); "
-    "default: the model's own (model.temperature in its config.json)"
+# ---- model options -------------------------------------------------------------------------------
+class _OptionParser(argparse.ArgumentParser):
+    def error(self, message: str):
+        raise MotionGenError(message)
+
+
+def _model_options(gens: list, argv: list[str], command: str) -> dict:
+    """`--NAME VALUE` sampling options the loaded models declare (`sample_options`), as a dict of
+    those given; the CLI knows none of them itself."""
+    declared = {}
+    for g in gens:
+        for o in g.model.sample_options:
+            declared.setdefault(o.name, o)
+    parser = _OptionParser(prog=f"motiongen {command}", add_help=False)
+    for o in declared.values():
+        parser.add_argument(f"--{o.name.replace('_', '-')}", dest=o.name, type=o.type, help=o.help)
+    ns, rest = parser.parse_known_args(argv)
+    if rest:
+        have = ", ".join(f"--{n.replace('_', '-')}" for n in declared) or "none"
+        raise MotionGenError(f"unrecognized arguments: {' '.join(rest)} (the model's sampling options: {have})")
+    return {k: v for k, v in vars(ns).items() if v is not None}
+
+
+MODEL_OPTIONS_HELP = (
+    "Any other --NAME VALUE is a sampling option of the model, declared by it "
+    "(a2m: --temperature T, the scale of its latent noise; default: the model's own, from its config.json)."
 )
 
 
+# ---- parser --------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from motiongen import __version__
 
@@ -335,7 +366,8 @@ def build_parser() -> argparse.ArgumentParser:
     evt.add_argument("overrides", nargs="*", help="section.key=value, e.g. train.steps=500")
     evt.set_defaults(func=cmd_evaluator_train)
 
-    ev = sub.add_parser("evaluate", help="the protocol's table (FID, accuracy, diversity, multimodality, MMD, physics)")
+    ev = sub.add_parser("evaluate", help="the protocol's table (FID, accuracy, diversity, multimodality, MMD, physics)",
+                        epilog=MODEL_OPTIONS_HELP)  # fmt: skip
     ev.add_argument("--data", help="the real dataset folder (default: $MOTIONGEN_DATA)")
     ev.add_argument("--samples", nargs="+", action="extend", help="motion files (.npz) to evaluate (repeatable)")
     ev.add_argument(
@@ -346,7 +378,6 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=0, help="replication r uses seed + r")
     ev.add_argument("--out", help="write OUT.json and OUT.md")
     ev.add_argument("--no-mmd", action="store_true", help="skip MMD_avg/MMD_seq")
-    ev.add_argument("--temperature", type=float, default=None, help=TEMPERATURE_HELP)
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     ev.set_defaults(func=cmd_evaluate)
 
@@ -357,13 +388,12 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("--row", help="the row of OTHER by name (default: its last row)")
     cp.set_defaults(func=cmd_compare)
 
-    sm = sub.add_parser("sample", help="generate motions from a trained model")
+    sm = sub.add_parser("sample", help="generate motions from a trained model", epilog=MODEL_OPTIONS_HELP)
     sm.add_argument("--checkpoint", default="humanact12", help="a checkpoint/run folder or a shipped name")
     sm.add_argument("--action", default="all", help="an action name, a comma-separated list, or all")
     sm.add_argument("--num", type=int, default=1, help="motions per action")
     sm.add_argument("--length", type=int, default=60, help="frames per motion")
     sm.add_argument("--seed", type=int, default=0)
-    sm.add_argument("--temperature", type=float, default=None, help=TEMPERATURE_HELP)
     sm.add_argument("--out", required=True, help="the motion file (.npz) to write")
     sm.add_argument("--gif", help="also a grid animation (.gif)")
     sm.add_argument("--mp4", help="also a grid video (.mp4)")
@@ -372,7 +402,8 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--initial-pose", help="start from the first pose of a clip (.npy) or motion file (.npz)")
     sm.set_defaults(func=cmd_sample)
 
-    ip = sub.add_parser("interpolate", help="morph between two noise samples of a class, or across classes")
+    ip = sub.add_parser("interpolate", help="morph between two noise samples of a class, or across classes",
+                        epilog=MODEL_OPTIONS_HELP)  # fmt: skip
     ip.add_argument("--checkpoint", default="humanact12")
     ip.add_argument("--from", dest="start", required=True, help="action to start from")
     ip.add_argument("--to", dest="end", help="action to end at (omit: two samples of --from)")
@@ -382,22 +413,30 @@ def build_parser() -> argparse.ArgumentParser:
     ip.add_argument("--out", required=True, help="prefix: writes PREFIX.npz, PREFIX.gif, PREFIX.png")
     ip.set_defaults(func=cmd_interpolate)
 
-    dm = sub.add_parser("demo", help="one motion per HumanAct12 action from the shipped model, as a web page")
+    dm = sub.add_parser("demo", help="one motion per HumanAct12 action from the shipped model, as a web page",
+                        epilog=MODEL_OPTIONS_HELP)  # fmt: skip
     dm.add_argument("--out", default="demo")
     dm.add_argument("--checkpoint", default="humanact12")
     dm.add_argument("--seed", type=int, default=0)
     dm.set_defaults(func=cmd_demo)
 
-    tr = sub.add_parser("train", help="train a model (a2m, evaluator) from a YAML config; works under torchrun")
-    tr.add_argument("--config", help="a YAML config (see configs/)")
-    tr.add_argument("--resume", help="a checkpoint folder of a killed run to continue")
+    tr = sub.add_parser(
+        "train", help="train a model from a recipe (configs/*.yaml: one or more phases); works under torchrun"
+    )
+    tr.add_argument("--config", help="a recipe or config (YAML; see configs/); a rerun skips its finished phases")
+    tr.add_argument("--resume", help="the folder of a killed run (or recipe run) to continue")
+    tr.add_argument("--until", help="stop after this phase of the recipe")
     tr.add_argument("overrides", nargs="*", help="section.key=value, e.g. train.steps=100 model.decoder=gcn")
     tr.set_defaults(func=cmd_train)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra and args.command not in ("sample", "evaluate", "interpolate", "demo"):
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    args.model_options = extra
     try:
         args.func(args)
     except MotionGenError as e:

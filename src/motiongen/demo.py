@@ -16,7 +16,7 @@ PAGE = """<!doctype html>
 img,video{{max-width:100%;border:1px solid #ddd}} td{{padding:2px 10px}}</style></head>
 <body><h1>motiongen demo</h1>
 <p>One motion per action, {n} actions, {length} frames at {fps:g} fps, sampled from the shipped
-model <code>{model}</code> (seed {seed}, sampling temperature {temperature:g}). Blue: left side, red: right side.</p>
+model <code>{model}</code> (seed {seed}{options}). Blue: left side, red: right side.</p>
 <h2>Animation</h2><img src="grid.gif" alt="grid animation of the sampled motions">
 <h2>Video</h2><video src="grid.mp4" controls loop muted></video>
 <h2>Filmstrip</h2><img src="filmstrip.png" alt="every 10th frame of each motion">
@@ -27,12 +27,14 @@ action, action_names, skeleton, fps)</p>
 """
 
 
-def make_demo(out: str | Path = "demo", checkpoint: str = "humanact12", seed: int = 0, length: int = 60) -> Path:
+def make_demo(
+    out: str | Path = "demo", checkpoint: str = "humanact12", seed: int = 0, length: int = 60, **options
+) -> Path:
     t0 = time.perf_counter()
     out = Path(out)
     gen = load_pretrained(checkpoint)
     labels = np.arange(len(gen.action_names))
-    motion = gen.sample_labels(labels, length, seed)
+    motion = gen.sample_labels(labels, length, seed, **options)
     files = write_samples(
         gen, motion, labels, out / "samples.npz", gif=out / "grid.gif", mp4=out / "grid.mp4",
         png=out / "filmstrip.png", bvh_dir=out / "bvh",
@@ -48,7 +50,7 @@ def make_demo(out: str | Path = "demo", checkpoint: str = "humanact12", seed: in
         fps=gen.fps,
         model=html.escape(str(checkpoint)),
         seed=seed,
-        temperature=gen.temperature,
+        options="".join(f", {html.escape(k)} {v:g}" for k, v in gen.model.resolve_options(options).items()),
         rows=rows,
     )
     (out / "index.html").write_text(page)

@@ -1,7 +1,9 @@
 """BVH reading and writing through `bvhio` (a maintained BVH parser/writer on PyPI).
 
 Reading: bvhio parses the hierarchy and keyframes (local offsets + rotations); our batched FK
-turns them into positions. Writing: our IK turns positions into local rotations on a rest pose
+turns them into positions. A file whose joint names and hierarchy are a registered skeleton's
+(smpl24, cmu20: what `write_bvh` exports) is read back as that skeleton, in its joint order, so
+npz -> BVH -> npz gives back the same array. Writing: our IK turns positions into local rotations on a rest pose
 fitted to the clip (`fit_rest_offsets`), and bvhio writes the file (root: 6 channels,
 other joints: 3 rotation channels, ZXY order).
 """
@@ -15,7 +17,7 @@ import torch
 from pyglm import glm
 
 from motiongen.errors import MotionGenError
-from motiongen.skeleton import Skeleton
+from motiongen.skeleton import Skeleton, registered_skeletons
 from motiongen.skeleton.kinematics import fit_rest_offsets, forward_kinematics, inverse_kinematics
 
 
@@ -83,8 +85,27 @@ def read_bvh_hierarchy(path: str | Path) -> tuple[list[str], list[int], np.ndarr
     return [j.Name for j in joints], parents, np.array([list(j.Offset) for j in joints], dtype=np.float64)
 
 
+def known_skeleton(joint_names: list[str], parents: list[int]) -> tuple[Skeleton, list[int]] | None:
+    """The registered skeleton a hierarchy is, with the column order into its joints, or None."""
+    for skel in registered_skeletons():
+        order = skel.matches_hierarchy(joint_names, parents)
+        if order is not None:
+            return skel, order
+    return None
+
+
+def read_bvh_skeleton(path: str | Path, recognise: bool = True) -> Skeleton:
+    """A BVH file's hierarchy (its joints, not End Sites) as a skeleton: a registered one when it
+    matches one (`recognise`), else a new skeleton named after the file."""
+    names, parents, offsets = read_bvh_hierarchy(path)
+    known = known_skeleton(names, parents) if recognise else None
+    return known[0] if known else Skeleton.from_hierarchy(Path(path).stem, names, parents, offsets)
+
+
 def read_bvh(path: str | Path) -> tuple[np.ndarray, Skeleton, float]:
-    """Positions (T, J, 3) float32, the file's skeleton and its fps."""
+    """Positions (T, J, 3) float32, the file's skeleton and its fps.
+
+    A hierarchy that is a registered skeleton's comes back as that skeleton, joints in its order."""
     bvh = _parse(path)
     joints, parents = _flatten(bvh.Root)
     T = bvh.FrameCount
@@ -102,9 +123,17 @@ def read_bvh(path: str | Path) -> tuple[np.ndarray, Skeleton, float]:
     x = forward_kinematics(per_frame_offsets[:, 0], torch.tensor(rot), per_frame_offsets, parents)
     if not torch.isfinite(x).all():
         raise MotionGenError(f"{path}: BVH motion contains NaN or Inf")
-    skel = Skeleton.from_bvh(path)
+    x = x.numpy().astype(np.float32)
+    names = [j.Name for j in joints]
+    known = known_skeleton(names, parents)
+    if known:
+        skel, order = known
+        x = x[:, order]
+    else:
+        offsets = np.array([list(j.Offset) for j in joints], dtype=np.float64)
+        skel = Skeleton.from_hierarchy(Path(path).stem, names, parents, offsets)
     fps = 1.0 / bvh.FrameTime if bvh.FrameTime > 0 else 30.0
-    return x.numpy().astype(np.float32), skel, fps
+    return x, skel, fps
 
 
 def write_bvh(path: str | Path, positions: np.ndarray, skeleton: Skeleton, fps: float) -> None:

@@ -13,7 +13,14 @@ from motiongen.skeleton import Skeleton
 
 @dataclass
 class MotionDataset:
-    """Variable-length clips of positions, each (T_i, J, 3) float32, with an action index each."""
+    """Variable-length clips of positions, each (T_i, J, 3) float32, with an action index each.
+
+    A dataset reports its own facts (`facts`: joints, classes, skeleton, modality, ...), which a
+    model is sized from and a checkpoint records, and supplies its training batches (`batcher`);
+    a dataset of another modality (video frames, 2D poses) offers the same two methods.
+    """
+
+    modality = "joints3d"  # class attribute, not a field: what kind of data the clips are
 
     clips: list[np.ndarray]
     actions: np.ndarray  # (N,) int64, index into action_names
@@ -48,6 +55,25 @@ class MotionDataset:
     @property
     def num_frames(self) -> int:
         return int(self.lengths.sum())
+
+    def facts(self) -> dict:
+        """What a model is built from and a checkpoint's config.json records about the data."""
+        return {
+            "modality": self.modality,
+            "num_joints": self.skeleton.num_joints,
+            "num_classes": self.num_classes,
+            "action_names": list(self.action_names),
+            "skeleton": self.skeleton.to_dict(),
+            "fps": self.fps,
+            "source": Path(self.source).name,
+        }
+
+    def batcher(self, length: int, scale: float, mirror: bool, seed: int, device: str = "cpu"):
+        """The training batches: random windows of `length` frames (`data.batching.WindowBatcher`)."""
+        from motiongen.data.batching import WindowBatcher
+
+        return WindowBatcher(self.clips, self.actions, self.skeleton, length, scale, 0.5 if mirror else 0.0,
+                             seed, device)  # fmt: skip
 
     def class_counts(self) -> np.ndarray:
         return np.bincount(self.actions, minlength=self.num_classes)

@@ -134,7 +134,9 @@ def _folder_skeleton(path: Path) -> tuple[Skeleton, float]:
         f = path / name
         if f.exists():
             if f.suffix == ".bvh":
-                skel = Skeleton.from_bvh(f)
+                from motiongen.data.bvh import read_bvh_skeleton
+
+                skel = read_bvh_skeleton(f)
                 return skel, skel.fps
             try:
                 d = json.loads(f.read_text())

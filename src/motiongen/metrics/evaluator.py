@@ -1,8 +1,9 @@
-"""The action-recognition network behind FID, accuracy, diversity and multimodality (PROTOCOL §1).
+"""Loading the protocol's evaluator (PROTOCOL §1): a shipped one, a checkpoint folder, or a
+legacy file Action2Motion published, with the preparation it expects (clip length, scale).
 
-Same layout and parameter names as the evaluator Action2Motion published, so its legacy
-`torch.save` files load into this class. Loading never executes code from a file: our own
-weights are safetensors, the legacy files go through `torch.load(weights_only=True)`.
+The network itself is `motiongen.models.evaluator.MotionEvaluator`. Loading never executes code
+from a file: our own weights are safetensors, the legacy files go through
+`torch.load(weights_only=True)`.
 """
 
 from __future__ import annotations
@@ -11,62 +12,35 @@ import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import torch
-from torch import nn
 
 from motiongen.checkpoint import resolve_checkpoint
 from motiongen.errors import MotionGenError
+from motiongen.models.evaluator import EvaluatorConfig, MotionEvaluator
+from motiongen.models.registry import load_checkpoint
+
+__all__ = ["EvaluatorConfig", "MotionEvaluator", "LoadedEvaluator", "load_evaluator", "load_legacy_evaluator",
+           "PROTOCOLS", "dataset_protocol"]  # fmt: skip
 
 
-@dataclass
-class EvaluatorConfig:
-    name: str = "evaluator"
-    hidden: int = 128
-    layers: int = 2
-    features: int = 30
+@dataclass(frozen=True)
+class DatasetProtocol:
+    """What the protocol fixes per dataset (PROTOCOL §1): clip length L, position scale, shipped evaluator."""
+
+    length: int
+    scale: float
+    evaluator: str | None  # the shipped evaluator's name, for `load_evaluator`
 
 
-def protocol_defaults(skeleton_name: str) -> tuple[int, float]:
-    """(clip length L, position scale) of PROTOCOL §1 for a layout; other layouts use (60, 1)."""
-    return {"smpl24": (60, 1.0), "cmu20": (100, 1.0 / 20)}.get(skeleton_name, (60, 1.0))
+# The one per-dataset protocol table, keyed by skeleton layout; other layouts use (60, 1, none).
+PROTOCOLS = {
+    "smpl24": DatasetProtocol(60, 1.0, "humanact12"),
+    "cmu20": DatasetProtocol(100, 1.0 / 20, "cmu"),
+}
 
 
-class MotionEvaluator(nn.Module):
-    """GRU(J*3 -> 128, 2 layers) -> last hidden -> Linear 128->30 -> tanh (features) -> Linear 30->C."""
-
-    def __init__(self, cfg: EvaluatorConfig, num_joints: int, num_classes: int):
-        super().__init__()
-        self.config = cfg
-        self.num_joints, self.num_classes = num_joints, num_classes
-        self.recurrent = nn.GRU(num_joints * 3, cfg.hidden, cfg.layers, batch_first=True)
-        self.linear1 = nn.Linear(cfg.hidden, cfg.features)
-        self.linear2 = nn.Linear(cfg.features, num_classes)
-
-    def features_and_logits(self, motion: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """motion (B, L, J, 3), already prepared (§2) -> features (B, 30), logits (B, C)."""
-        out, _ = self.recurrent(motion.flatten(2))  # zero initial state (PROTOCOL §1)
-        feats = torch.tanh(self.linear1(out[:, -1]))
-        return feats, self.linear2(feats)
-
-    def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """Training losses for the one trainer: cross-entropy of the action."""
-        _, logits = self.features_and_logits(batch["motion"])
-        loss = nn.functional.cross_entropy(logits, batch["action"])
-        with torch.no_grad():
-            acc = (logits.argmax(-1) == batch["action"]).float().mean()
-        return {"ce": loss, "_acc": acc}
-
-    @torch.no_grad()
-    def embed(self, motion: np.ndarray, batch_size: int = 2048) -> tuple[np.ndarray, np.ndarray]:
-        """Features (N, 30) and logits (N, C) for prepared clips (N, L, J, 3), as float64 numpy."""
-        self.eval()
-        feats, logits = [], []
-        for i in range(0, len(motion), batch_size):
-            f, l = self.features_and_logits(torch.as_tensor(motion[i : i + batch_size], dtype=torch.float32))
-            feats.append(f.double().numpy())
-            logits.append(l.double().numpy())
-        return np.concatenate(feats), np.concatenate(logits)
+def dataset_protocol(skeleton_name: str) -> DatasetProtocol:
+    return PROTOCOLS.get(skeleton_name, DatasetProtocol(60, 1.0, None))
 
 
 @dataclass
@@ -119,13 +93,12 @@ def load_legacy_evaluator(path: str | Path, num_joints: int, num_classes: int) -
 
 def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, skeleton_name: str) -> LoadedEvaluator:
     """A shipped evaluator by dataset name ('humanact12', 'cmu'), one of our checkpoint folders,
-    or a published legacy evaluator file."""
+    or a published legacy evaluator file, which gets the layout's protocol preparation (`PROTOCOLS`);
+    our checkpoints record their own."""
     p = Path(name_or_path)
     if not p.exists():  # a shipped evaluator's name: the checkpoint resolver finds it
         p = resolve_checkpoint(f"evaluator_{name_or_path}")
     if p.is_dir():
-        from motiongen.training.registry import load_checkpoint  # the registry imports this module
-
         net, meta = load_checkpoint(p)
         if not isinstance(net, MotionEvaluator):
             raise MotionGenError(f"{p}: not an evaluator checkpoint (it holds model {meta['run']['model']['name']!r})")
@@ -137,6 +110,6 @@ def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, 
         facts = meta["data"]
         return LoadedEvaluator(net, facts["length"], facts["scale"], str(p), facts["action_names"])
     if p.is_file():
-        length, scale = protocol_defaults(skeleton_name)
-        return LoadedEvaluator(load_legacy_evaluator(p, num_joints, num_classes), length, scale, str(p))
+        proto = dataset_protocol(skeleton_name)
+        return LoadedEvaluator(load_legacy_evaluator(p, num_joints, num_classes), proto.length, proto.scale, str(p))
     raise MotionGenError(f"{name_or_path}: no such evaluator (a folder, a legacy .tar/.pt file, or humanact12|cmu)")

@@ -1,7 +1,12 @@
-"""The evaluation protocol (PROTOCOL §2-§4): replications, the Real data row, the table.
+"""The evaluation protocol (PROTOCOL §2-§4) as one library call: replications, the Real data row, the table.
+
+    ev = evaluator_for(dataset)                       # the shipped one for its layout, or a name/path
+    rows = evaluate(dataset, ev, [FileSource("samples", mf), ModelSource("model", draw)])
+    print(format_markdown(rows)); write_results(rows, "table", info)
 
 A "generated set" is anything that can give, for one replication, motions per class: a fixed
-samples file (`FileSource`) or a model sampled afresh each replication (`ModelSource`).
+samples file (`FileSource`) or a model sampled afresh each replication (`ModelSource`). The CLI
+and the trainer's periodic evaluation only build sources and call `evaluate`.
 """
 
 from __future__ import annotations
@@ -13,11 +18,12 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from motiongen.data.dataset import MotionDataset
 from motiongen.data.motionfile import MotionFile, atomic_write, with_extension
 from motiongen.data.transforms import prepare_batch
 from motiongen.errors import MotionGenError
 from motiongen.metrics import core
-from motiongen.metrics.evaluator import LoadedEvaluator
+from motiongen.metrics.evaluator import LoadedEvaluator, dataset_protocol, load_evaluator
 from motiongen.skeleton import Skeleton, to_z_up
 
 COLUMNS = [
@@ -206,6 +212,43 @@ def run_protocol(
             bar.update(1)
     bar.close()
     return rows
+
+
+def evaluator_for(ds: MotionDataset, name_or_path: str | None = None) -> LoadedEvaluator:
+    """The evaluator for a dataset: `name_or_path`, or the shipped one for its skeleton layout;
+    one whose classes are named must name the dataset's classes, in order."""
+    name = name_or_path or dataset_protocol(ds.skeleton.name).evaluator
+    if name is None:
+        raise MotionGenError(f"no shipped evaluator for skeleton {ds.skeleton.name}: pass --evaluator")
+    ev = load_evaluator(name, ds.skeleton.num_joints, ds.num_classes, ds.skeleton.name)
+    if ev.action_names is not None and list(ev.action_names) != list(ds.action_names):
+        raise MotionGenError(f"{ev.source}: evaluator classes {ev.action_names} differ from the data's")
+    return ev
+
+
+def check_file_source(ds: MotionDataset, mf: MotionFile, name: str, where: str) -> FileSource:
+    """A samples file as a source for `ds`: same classes, at least 2 motions of every class."""
+    if mf.action_names != ds.action_names:
+        raise MotionGenError(f"{where}: action names {mf.action_names} differ from the data's {ds.action_names}")
+    src = FileSource(name, mf)
+    src.check(ds.class_counts(), where)
+    return src
+
+
+def evaluate(
+    ds: MotionDataset,
+    evaluator: LoadedEvaluator,
+    sources: list[Source],
+    reps: int = 20,
+    seed: int = 0,
+    with_mmd: bool = True,
+    progress: bool = True,
+) -> list[RowResult]:
+    """The protocol's table for a dataset: the Real data row, then one row per source."""
+    if reps < 1:
+        raise MotionGenError(f"reps must be at least 1, not {reps}")
+    return run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, evaluator, sources, reps, seed,
+                        with_mmd=with_mmd, progress=progress)  # fmt: skip
 
 
 def format_markdown(rows: list[RowResult], title: str = "") -> str:

@@ -33,6 +33,8 @@ import torch
 from torch import nn
 
 from motiongen.errors import MotionGenError
+from motiongen.models.base import MotionGenerator, SampleOption
+from motiongen.models.registry import register_model
 from motiongen.skeleton import Skeleton
 from motiongen.skeleton.kinematics import lie_to_positions, positions_to_lie
 
@@ -145,7 +147,23 @@ def check_temperature(temperature: float, name: str = "temperature") -> None:
         raise MotionGenError(f"{name} must be a finite number >= 0, not {temperature}")
 
 
-class ActionToMotion(nn.Module):
+TEMPERATURE_HELP = (
+    "scale of the latent noise's std (1: the learned prior, as published; <1: less diverse); "
+    "default: the model's own (model.temperature in its config.json)"
+)
+
+
+@register_model("a2m")
+class ActionToMotion(MotionGenerator):
+    config_class = A2MConfig
+    train_step = "supervised"
+    sample_options = (SampleOption("temperature", float, TEMPERATURE_HELP, check_temperature),)
+    supports_action_weights = True
+
+    @classmethod
+    def from_config(cls, cfg: A2MConfig, facts: dict) -> ActionToMotion:
+        return cls(cfg, facts["num_joints"], facts["num_classes"], Skeleton.from_dict(facts["skeleton"]))
+
     def __init__(self, cfg: A2MConfig, num_joints: int, num_classes: int, skeleton: Skeleton):
         super().__init__()
         check_temperature(cfg.temperature, "model.temperature")
@@ -258,40 +276,27 @@ class ActionToMotion(nn.Module):
             "eps0": torch.randn(batch, Z, generator=generator),
         }
 
-    @torch.no_grad()
-    def sample(
-        self,
-        action: torch.Tensor,
-        length: int = 60,
-        generator: torch.Generator | None = None,
-        noise: dict[str, torch.Tensor] | None = None,
-        action_weights: torch.Tensor | None = None,
-        initial_pose: torch.Tensor | None = None,
-        temperature: float | None = None,
-    ) -> torch.Tensor:
-        """Motions (B, T, J, 3) for actions (B,), frame by frame from the prior.
-
-        `noise` (from make_noise) fixes the randomness; `action_weights` (B, C) replaces the one-hot
-        action (interpolation across classes); `initial_pose` (B, J, 3), root-offset, is frame 1.
-        `temperature` scales the standard deviation of every latent draw (1.0 samples the learned
-        prior as published; below 1 trades diversity for typical motion); None: the config's.
-        """
-        temperature = self.config.temperature if temperature is None else temperature
-        check_temperature(temperature)
-        self.eval()
+    def _sample(self, action, length, noise, generator, initial_pose, action_weights, temperature):
+        """Frame by frame from the prior. `temperature` scales the standard deviation of every latent
+        draw (1.0 samples the learned prior as published; below 1 trades diversity for typical
+        motion). Given initial poses (B, K, J, 3) replace the first K decoded frames, and each is
+        the previous pose of the next frame, as a real clip's frames are in training."""
         B = len(action)
         dev = next(self.parameters()).device
         noise = noise or self.make_noise(B, length, generator)
+        if tuple(noise["eps"].shape[:2]) != (B, length) or len(noise["eps0"]) != B:
+            raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, frames), not {(B, length)}")
         eps, eps0 = temperature * noise["eps"].to(dev), temperature * noise["eps0"].to(dev)
         a = action_weights.to(dev).float() if action_weights is not None else self._one_hot(action.to(dev))
         c = self._conditions(a, length)
+        given = None if initial_pose is None else self.encode(initial_pose.to(dev).float())  # (B, K, D)
         prev, _ = self._initial_prev(a, None, eps0)
         prev, hp, hd, frames = prev[:, None], None, None, []
         for t in range(length):
             mu_p, logvar_p, hp = self.prior(torch.cat([prev, c[:, t : t + 1]], -1), hp)
             z = mu_p + eps[:, t : t + 1] * (0.5 * logvar_p).exp()
             prev, hd = self.decoder(torch.cat([prev, c[:, t : t + 1], z], -1), hd)
-            if t == 0 and initial_pose is not None:
-                prev = self.encode(initial_pose.to(dev).float())[:, None]
+            if given is not None and t < given.shape[1]:
+                prev = given[:, t : t + 1]
             frames.append(prev)
         return self.decode(torch.cat(frames, 1))

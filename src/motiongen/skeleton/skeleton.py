@@ -148,21 +148,33 @@ class Skeleton:
             raise MotionGenError(f"{path}: {e}") from None
 
     @classmethod
-    def from_bvh(cls, path: str | Path, name: str | None = None) -> Skeleton:
-        """The hierarchy of a BVH file (its joints, not End Sites) as a skeleton."""
-        from motiongen.data.bvh import read_bvh_hierarchy
-
-        names, parents, offsets = read_bvh_hierarchy(path)
-        lengths = np.linalg.norm(offsets, axis=1)
+    def from_hierarchy(cls, name: str, joint_names: list[str], parents: list[int], offsets: np.ndarray) -> Skeleton:
+        """A skeleton from a joint hierarchy with rest offsets (J, 3), as a BVH file gives it;
+        left/right pairs are guessed from the joint names."""
+        offsets = np.asarray(offsets, dtype=np.float64)
         return cls(
-            name=name or Path(path).stem,
-            joint_names=tuple(names),
+            name=name,
+            joint_names=tuple(joint_names),
             parents=tuple(parents),
             rest_directions=tuple(tuple(float(v) for v in o) for o in offsets),
-            bone_lengths=tuple(float(v) for v in lengths),
-            mirror_pairs=_guess_mirror_pairs(names),
+            bone_lengths=tuple(float(v) for v in np.linalg.norm(offsets, axis=1)),
+            mirror_pairs=_guess_mirror_pairs(list(joint_names)),
             units="bvh",
         )
+
+    def matches_hierarchy(self, joint_names: list[str], parents: list[int]) -> list[int] | None:
+        """The column order that puts a hierarchy's joints into this skeleton's order, if its joint
+        names (spaces as underscores, any case) and parent links are this skeleton's; else None."""
+        key = [n.replace(" ", "_").lower() for n in joint_names]
+        mine = [n.replace(" ", "_").lower() for n in self.joint_names]
+        if sorted(key) != sorted(mine) or len(set(key)) != len(key):
+            return None
+        order = [key.index(n) for n in mine]  # order[j]: the hierarchy's index of our joint j
+        for j, p in enumerate(self.parents):
+            theirs = parents[order[j]]
+            if (p < 0) != (theirs < 0) or (p >= 0 and theirs != order[p]):
+                return None
+        return order
 
 
 def _is_ancestor_free(parents: tuple[int, ...], j: int) -> bool:
@@ -289,14 +301,17 @@ def register_skeleton(skeleton: Skeleton) -> None:
     _REGISTRY[skeleton.name] = skeleton
 
 
+def registered_skeletons() -> list[Skeleton]:
+    return list(_REGISTRY.values())
+
+
 def get_skeleton(name_or_path: str | Path) -> Skeleton:
-    """A built-in layout by name, or a user's layout from a .json or .bvh file."""
+    """A built-in layout by name, or a user's layout from a .json file (a .bvh file's hierarchy:
+    `motiongen.data.bvh.read_bvh_skeleton`)."""
     s = str(name_or_path)
     if s in _REGISTRY:
         return _REGISTRY[s]
     p = Path(s)
     if p.suffix.lower() == ".json" and p.exists():
         return Skeleton.from_json(p)
-    if p.suffix.lower() == ".bvh" and p.exists():
-        return Skeleton.from_bvh(p)
-    raise MotionGenError(f"unknown skeleton {s!r}: use one of {sorted(_REGISTRY)} or a .json/.bvh file")
+    raise MotionGenError(f"unknown skeleton {s!r}: use one of {sorted(_REGISTRY)} or a .json file")

@@ -1,4 +1,5 @@
-"""`motiongen train`: config -> dataset -> model -> the one Trainer, with resume and torchrun."""
+"""`motiongen train`: recipe -> phases; each phase: config -> dataset -> model -> the one Trainer
+(or the model's own `fit(dataset)`), with resume and torchrun."""
 
 from __future__ import annotations
 
@@ -9,47 +10,44 @@ from typing import Callable
 import torch
 import torch.distributed as dist
 
-from motiongen.checkpoint import load_trainer_state, load_weights, read_meta
+from motiongen.checkpoint import load_trainer_state, load_weights, read_meta, save_checkpoint
 from motiongen.data import load_dataset
 from motiongen.data.dataset import MotionDataset
 from motiongen.errors import MotionGenError
-from motiongen.training.config import RunConfig, build_run_config, load_yaml, merge, parse_overrides
-from motiongen.training.registry import MODEL_CONFIGS, build_model
-from motiongen.training.trainer import (
-    CheckpointHook,
-    EvalHook,
-    ProgressHook,
-    Trainer,
-    WindowBatcher,
-    setup_distributed,
-)
+from motiongen.models.registry import build_model
+from motiongen.training.config import RunConfig
+from motiongen.training.recipe import RECIPE_FILE, Phase, load_recipe, phases_from_raw, read_recipe, write_recipe
+from motiongen.training.trainer import CheckpointHook, EvalHook, ProgressHook, Trainer, setup_distributed
 
 
 def resolve_config(config: str | None, overrides: list[str], resume: str | None) -> RunConfig:
-    """The run config: the resumed run's own config (or a YAML file), then the overrides."""
+    """The run config of a one-phase run: the resumed run's own config (or a YAML file), then the overrides."""
+    phases = resolve_phases(config, overrides, resume)
+    if len(phases) != 1:
+        raise MotionGenError(f"{config or resume}: a recipe of {len(phases)} phases, not one run config")
+    return phases[0].config
+
+
+def resolve_phases(config: str | None, overrides: list[str], resume: str | None) -> list[Phase]:
+    """The phases to run: a recipe's (or a plain config's one), or those of the run being resumed."""
     if resume:
+        if (Path(resume) / RECIPE_FILE).exists():
+            return read_recipe(resume, overrides)
         raw = read_meta(resume)["run"]  # the run's folder or its checkpoint/ folder
         run_dir = Path(resume).parent if Path(resume).name == "checkpoint" else Path(resume)
         raw["train"]["out_dir"] = str(run_dir)
-    elif config:
-        raw = load_yaml(config)
-    else:
-        raise MotionGenError("give --config FILE.yaml (or --resume DIR)")
-    return build_run_config(merge(raw, parse_overrides(overrides)), MODEL_CONFIGS)
+        return phases_from_raw(raw, overrides, str(resume))
+    if config:
+        if Path(config).is_dir():
+            raise MotionGenError(f"{config}: --config takes a YAML file, not a folder")
+        return load_recipe(config, overrides)
+    raise MotionGenError("give --config FILE.yaml (or --resume DIR)")
 
 
 def data_facts(ds: MotionDataset, cfg: RunConfig) -> dict:
-    """What config.json records about the data, and what models are sized from."""
-    return {
-        "num_joints": ds.skeleton.num_joints,
-        "num_classes": ds.num_classes,
-        "action_names": ds.action_names,
-        "skeleton": ds.skeleton.to_dict(),
-        "fps": ds.fps,
-        "scale": cfg.data.scale,
-        "length": cfg.data.length,
-        "source": Path(ds.source).name,
-    }
+    """What config.json records about the data, and what models are sized from: the dataset's own
+    facts, and how this run prepared it."""
+    return {**ds.facts(), "scale": cfg.data.scale, "length": cfg.data.length}
 
 
 def expand_path(path: str) -> str:
@@ -83,22 +81,20 @@ def protocol_eval(cfg: RunConfig, ds: MotionDataset, meta: dict) -> Callable[[to
     """The periodic evaluation: one replication of the protocol (PROTOCOL §3-§4, no MMD) of the
     model being trained against the training data, seeded by the step. A progress signal for
     choosing when to stop, not a result to report (that is `motiongen evaluate`, 20 replications)."""
-    from motiongen.api import Generator
-    from motiongen.metrics.evaluator import load_evaluator
-    from motiongen.metrics.protocol import ModelSource, run_protocol
+    from motiongen.metrics.protocol import ModelSource, evaluate, evaluator_for
+    from motiongen.models.base import sample_motions
 
     if not cfg.train.eval_evaluator:
         raise MotionGenError("train.eval_every needs train.eval_evaluator (humanact12, cmu, or a folder)")
-    ev = load_evaluator(cfg.train.eval_evaluator, ds.skeleton.num_joints, ds.num_classes, ds.skeleton.name)
+    ev = evaluator_for(ds, cfg.train.eval_evaluator)
+    scale = meta["data"]["scale"]
 
-    def evaluate(model: torch.nn.Module, step: int) -> dict:
-        gen = Generator(model, meta)
-        src = ModelSource("model", lambda labels, length, seed: gen.sample_labels(labels, length, seed))
-        rows = run_protocol(ds.clips, ds.actions, ds.num_classes, ds.skeleton, ds.fps, ev, [src], reps=1,
-                            seed=step, with_mmd=False, progress=False)  # fmt: skip
+    def run(model: torch.nn.Module, step: int) -> dict:
+        src = ModelSource("model", lambda labels, length, seed: sample_motions(model, labels, length, seed, scale))
+        rows = evaluate(ds, ev, [src], reps=1, seed=step, with_mmd=False, progress=False)
         return {k: round(v, 4) for k, (v, _) in rows[1].summary().items() if k in EVAL_METRICS}
 
-    return evaluate
+    return run
 
 
 def train(
@@ -107,7 +103,8 @@ def train(
     dataset: MotionDataset | None = None,
     quiet: bool = False,
     extra_hooks: list | None = None,
-) -> Trainer:
+) -> Trainer | torch.nn.Module:
+    """One run (one phase): the trainer after its last step, or a fitted model's own result."""
     device = setup_distributed() if cfg.train.device in ("auto", "cuda") else "cpu"
     if cfg.train.threads:
         torch.set_num_threads(cfg.train.threads)
@@ -122,11 +119,13 @@ def train(
         parent = warm_start(model, cfg.train.init_from, facts) if cfg.train.init_from else None
     if parent:
         meta["parent"] = parent
-    model = model.to(device)
-    batcher = WindowBatcher(
-        ds, cfg.data.length, cfg.data.scale, 0.5 if cfg.data.mirror else 0.0, cfg.train.seed, device
-    )
     out = Path(cfg.train.out_dir)
+    if getattr(model, "train_step", None) is None:  # fitted in closed form or by L-BFGS: no loop
+        model.fit(ds)
+        save_checkpoint(out / "checkpoint", model, {**meta, "step": 0})
+        return model
+    model = model.to(device)
+    batcher = ds.batcher(cfg.data.length, cfg.data.scale, cfg.data.mirror, cfg.train.seed, device)
     if not dist.is_initialized() or dist.get_rank() == 0:
         out.mkdir(parents=True, exist_ok=True)
     hooks = [CheckpointHook(cfg.train.ckpt_every)]
@@ -147,3 +146,42 @@ def train(
         dist.barrier()
         dist.destroy_process_group()
     return trainer
+
+
+def phase_state(cfg: RunConfig) -> str:
+    """'done', 'partial' (a checkpoint to resume) or 'new', from the phase folder's checkpoint."""
+    ckpt = Path(cfg.train.out_dir) / "checkpoint"
+    if not (ckpt / "config.json").exists():
+        return "new"
+    step = read_meta(ckpt).get("step", 0)
+    return "done" if step >= cfg.train.steps else "partial"
+
+
+def train_phases(
+    phases: list[Phase],
+    source: str,
+    until: str | None = None,
+    quiet: bool = False,
+    dataset: MotionDataset | None = None,
+):
+    """Run a recipe's phases in order (up to and including `until`): finished phases are skipped,
+    a partial one resumes from its checkpoint. Returns the last phase's trainer (or fitted model)."""
+    names = [p.name for p in phases]
+    if until is not None:
+        if until not in names:
+            raise MotionGenError(f"{source}: no phase {until!r} (phases: {', '.join(names)})")
+        phases = phases[: names.index(until) + 1]
+    write_recipe(phases, source)
+    result = None
+    for i, phase in enumerate(phases):
+        state = phase_state(phase.config)
+        label = f"phase {i + 1}/{len(phases)} {phase.name!r}"
+        if state == "done":
+            if not quiet and len(phases) > 1:
+                print(f"{label}: done, in {phase.config.train.out_dir}")
+            continue
+        if not quiet and len(phases) > 1:
+            print(f"{label}: {'resuming' if state == 'partial' else 'training'} in {phase.config.train.out_dir}")
+        resume = phase.config.train.out_dir if state == "partial" else None
+        result = train(phase.config, resume=resume, quiet=quiet, dataset=dataset)
+    return result

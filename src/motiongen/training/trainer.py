@@ -1,66 +1,59 @@
-"""The one trainer for every gradient-trained model (minGPT's Trainer, detectron2's hooks).
+"""The one trainer for every model trained by steps (minGPT's Trainer, detectron2's hooks).
 
-A model's `forward(batch)` returns named loss terms; names starting with "_" are only logged.
-The trainer sums the rest, steps, clips gradients, schedules the learning rate and runs hooks.
-Every step reseeds torch from (seed, step) and draws its batch from an rng seeded the same way,
-so a resumed run continues exactly where an uninterrupted one would be, and under torchrun each
-process takes its slice of the same global batch.
+The loop, the hooks (before/after train and step), logging, checkpoints and exact resume live
+here; what a step does (one optimizer on summed losses, a GAN's two alternating ones) is a small
+class in `training/steps.py`, chosen by the model. Every step reseeds torch from (seed, step) and
+the dataset's batcher draws its batch from an rng seeded the same way, so a resumed run continues
+exactly where an uninterrupted one would be, and under torchrun each process takes its slice of
+the same global batch. Models fitted in closed form or by L-BFGS (`fit(dataset) -> self`) skip
+the loop (`training.run.train`) and are saved in the same checkpoint format.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Any, Callable
 
 import numpy as np
 import torch
 import torch.distributed as dist
 
 from motiongen.checkpoint import save_checkpoint
-from motiongen.data.dataset import MotionDataset
-from motiongen.data.transforms import crop_or_pad, mirror, root_offset
 from motiongen.errors import MotionGenError
 from motiongen.training.config import TrainConfig
+from motiongen.training.steps import STEPS
 
 
-class WindowBatcher:
-    """Random windows of `length` frames (padded if shorter), root-offset, optionally mirrored."""
+class HookBase:
+    """Called around the loop; override what you need (detectron2's HookBase)."""
 
-    def __init__(self, ds: MotionDataset, length: int, scale: float, mirror_prob: float, seed: int, device: str):
-        self.clips = [c * scale for c in ds.clips]
-        self.actions = ds.actions
-        self.skeleton, self.length, self.mirror_prob = ds.skeleton, length, mirror_prob
-        self.seed, self.device = seed, device
+    def before_train(self, trainer: Trainer) -> None:
+        pass
 
-    def __call__(self, step: int, batch_size: int, rank: int = 0, world: int = 1) -> dict[str, torch.Tensor]:
-        rng = np.random.default_rng([self.seed, step])
-        index = rng.integers(0, len(self.clips), batch_size)
-        windows = []
-        for i in index:
-            w = root_offset(crop_or_pad(self.clips[i], self.length, rng), self.skeleton.root)
-            if self.mirror_prob and rng.random() < self.mirror_prob:
-                w = mirror(w, self.skeleton)
-            windows.append(w)
-        lo, hi = rank * batch_size // world, (rank + 1) * batch_size // world
-        motion = torch.as_tensor(np.stack(windows[lo:hi]), dtype=torch.float32, device=self.device)
-        return {"motion": motion, "action": torch.as_tensor(self.actions[index[lo:hi]], device=self.device)}
+    def before_step(self, trainer: Trainer, step: int) -> None:
+        pass
 
+    def after_step(self, trainer: Trainer, step: int, logs: dict[str, float]) -> None:
+        pass
 
-class Hook(Protocol):
-    def after_step(self, trainer: Trainer, step: int, logs: dict[str, float]) -> None: ...
-    def after_train(self, trainer: Trainer) -> None: ...
+    def after_train(self, trainer: Trainer) -> None:
+        pass
 
 
 @dataclass
 class Trainer:
+    """The loop: seed, batch, step, log, hooks, checkpoints and exact resume; nothing about the model.
+
+    `batcher(step, batch_size, rank, world) -> batch` is the dataset's; what a step does is the
+    `StepBase` the model declares (`model.train_step`, a name in `training.steps.STEPS`)."""
+
     model: torch.nn.Module
     cfg: TrainConfig
-    batcher: Callable[..., dict[str, torch.Tensor]]
+    batcher: Callable[..., dict[str, Any]]
     meta: dict[str, Any]  # what config.json records besides the step
     hooks: list[Any] = field(default_factory=list)
     history: list[dict[str, float]] = field(default_factory=list)
@@ -73,41 +66,24 @@ class Trainer:
         self.net = self.model
         if self.world > 1:
             self.net = torch.nn.parallel.DistributedDataParallel(self.model)
-        self.optimizer = torch.optim.AdamW(
-            self.model.parameters(),
-            lr=self.cfg.lr,
-            betas=self.cfg.betas,
-            eps=self.cfg.eps,
-            weight_decay=self.cfg.weight_decay,
-        )
-        self.scheduler = torch.optim.lr_scheduler.LambdaLR(self.optimizer, self._lr_factor)
+        kind = getattr(self.model, "train_step", None)
+        if kind not in STEPS:
+            raise MotionGenError(f"model {type(self.model).__name__} is not trained by steps (train_step={kind!r})")
+        self.stepper = STEPS[kind](self.model, self.net, self.cfg)
         self.step = 0
-
-    def _lr_factor(self, step: int) -> float:
-        c = self.cfg
-        if c.warmup_steps and step < c.warmup_steps:
-            return (step + 1) / c.warmup_steps
-        if c.schedule == "cosine":
-            t = (step - c.warmup_steps) / max(1, c.steps - c.warmup_steps)
-            return 0.5 * (1 + math.cos(math.pi * min(t, 1.0)))
-        if c.schedule == "step":
-            return 0.1 ** int(step >= 0.75 * c.steps)
-        return 1.0
 
     # ---- state ---------------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
         return {
             "step": self.step,
-            "optimizer": self.optimizer.state_dict(),
-            "scheduler": self.scheduler.state_dict(),
+            **self.stepper.state_dict(),
             "torch_rng": torch.get_rng_state(),
             "history": [list(h.items()) for h in self.history],
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.step = int(state["step"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        self.scheduler.load_state_dict(state["scheduler"])
+        self.stepper.load_state_dict(state)
         torch.set_rng_state(state["torch_rng"])
         self.history = [dict(h) for h in state["history"]]
 
@@ -121,21 +97,14 @@ class Trainer:
     def train_step(self, step: int) -> dict[str, float]:
         torch.manual_seed(self.cfg.seed * 1_000_003 + step)
         batch = self.batcher(step, self.cfg.batch_size, self.rank, self.world)
-        self.model.train()
-        terms = self.net(batch)
-        loss = sum(v for k, v in terms.items() if not k.startswith("_"))
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        if self.cfg.grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.cfg.grad_clip)
-        self.optimizer.step()
-        self.scheduler.step()
-        logs = {k.lstrip("_"): float(v.detach()) for k, v in terms.items()}
-        logs["loss"] = float(loss.detach())
-        return logs
+        return self.stepper.run(batch)
 
     def fit(self) -> Trainer:
+        for h in self.hooks:
+            h.before_train(self)
         while self.step < self.cfg.steps:
+            for h in self.hooks:
+                h.before_step(self, self.step)
             logs = self.train_step(self.step)
             self.step += 1
             self.history.append({"step": self.step, **logs})
@@ -146,7 +115,7 @@ class Trainer:
         return self
 
 
-class ProgressHook:
+class ProgressHook(HookBase):
     """A tqdm bar (rank 0) with step, losses, speed and ETA; a JSON line per `every` steps."""
 
     def __init__(self, every: int, log_file: str | Path | None = None):
@@ -175,7 +144,7 @@ class ProgressHook:
             self._bar.close()
 
 
-class CheckpointHook:
+class CheckpointHook(HookBase):
     def __init__(self, every: int):
         self.every = every
 
@@ -187,7 +156,7 @@ class CheckpointHook:
         trainer.save()
 
 
-class EvalHook:
+class EvalHook(HookBase):
     """Calls fn(model, step) -> dict every `every` steps on rank 0 and records the result."""
 
     def __init__(self, every: int, fn: Callable[[torch.nn.Module, int], dict[str, float]], log_file: str | Path):
@@ -198,9 +167,6 @@ class EvalHook:
             result = self.fn(trainer.model, step)
             with open(self.log_file, "a") as fh:
                 fh.write(json.dumps({"step": step, **result}) + "\n")
-
-    def after_train(self, trainer: Trainer) -> None:
-        pass
 
 
 def setup_distributed() -> str:

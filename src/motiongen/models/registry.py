@@ -1,0 +1,82 @@
+"""The model registry: `model.name` in a config -> the class registered under it; loading any checkpoint.
+
+Each model file registers its class beside it (detectron2's `@META_ARCH_REGISTRY.register()`):
+
+    @register_model("a2m")
+    class ActionToMotion(nn.Module):
+        config_class = A2MConfig                 # the dataclass behind `model:` in a config
+        train_step = "supervised"                # how the trainer steps it; None: fitted by fit(dataset)
+
+        @classmethod
+        def from_config(cls, cfg, facts): ...    # facts: the data's (num_joints, num_classes, skeleton, ...)
+
+`import motiongen.models` imports every model file, so every class is registered before a
+checkpoint is loaded; loading needs no training code.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from motiongen.checkpoint import load_weights, read_meta, resolve_checkpoint
+from motiongen.config import from_dict
+from motiongen.errors import MotionGenError
+
+MODELS: dict[str, type] = {}
+
+
+def register_model(name: str):
+    """Class decorator: make `model.name: NAME` in a config build this class."""
+
+    def deco(cls: type) -> type:
+        if name in MODELS and MODELS[name] is not cls:
+            raise ValueError(f"model name {name!r} is registered twice ({MODELS[name].__name__}, {cls.__name__})")
+        for attr in ("config_class", "from_config"):
+            if not hasattr(cls, attr):
+                raise TypeError(f"{cls.__name__} needs `{attr}` to be registered")
+        cls.model_name = name
+        MODELS[name] = cls
+        return cls
+
+    return deco
+
+
+def model_class(name: str, where: str = "config") -> type:
+    if name not in MODELS:
+        raise MotionGenError(f"{where}: unknown model {name!r}; registered: {', '.join(sorted(MODELS))}")
+    return MODELS[name]
+
+
+def model_configs() -> dict[str, type]:
+    """model name -> its config dataclass (what `training.config` builds `model:` sections with)."""
+    return {name: cls.config_class for name, cls in MODELS.items()}
+
+
+def build_model(model_cfg: Any, data_facts: dict) -> torch.nn.Module:
+    """The registered class of `model_cfg.name`, built from its config and the data's facts."""
+    return model_class(model_cfg.name).from_config(model_cfg, data_facts)
+
+
+def build_model_from_meta(meta: dict, where: str) -> torch.nn.Module:
+    try:
+        model_cfg = meta["run"]["model"]
+        name = model_cfg["name"]
+        data = meta["data"]
+    except (KeyError, TypeError):
+        raise MotionGenError(f"{where}: config.json lacks run.model / data (not a motiongen checkpoint)") from None
+    cls = model_class(name, f"{where}: config.json")
+    modality = data.get("modality", "joints3d")  # checkpoints before modalities were recorded hold 3D joints
+    if modality != getattr(cls, "modality", "joints3d"):
+        raise MotionGenError(f"{where}: data modality {modality!r} does not fit model {name!r} ({cls.modality})")
+    return cls.from_config(from_dict(cls.config_class, model_cfg, "model"), data)
+
+
+def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, dict]:
+    """Rebuild the model from config.json and load its weights strictly (eval mode)."""
+    p = resolve_checkpoint(path)
+    meta = read_meta(p)
+    model = load_weights(build_model_from_meta(meta, str(p)), p)
+    return model.eval(), meta
