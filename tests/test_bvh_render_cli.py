@@ -12,7 +12,7 @@ from motiongen.data import load_dataset, save_motions
 from motiongen.data.bvh import read_bvh, read_bvh_skeleton, write_bvh
 from motiongen.errors import MotionGenError
 from motiongen.render import render_file
-from motiongen.skeleton import Skeleton, get_skeleton
+from motiongen.skeleton import get_skeleton
 
 
 def bvhio_positions(path, joint_names):

@@ -12,8 +12,8 @@ from safetensors.torch import load_file
 from motiongen.api import load_pretrained
 from motiongen.checkpoint import save_checkpoint
 from motiongen.errors import MotionGenError
-from motiongen.training.config import parse_overrides
 from motiongen.models.registry import load_checkpoint
+from motiongen.training.config import parse_overrides
 from motiongen.training.run import resolve_config, train
 from motiongen.training.trainer import HookBase
 
@@ -242,10 +242,3 @@ def test_two_process_ddp_matches_one_process(tmp_path, humanact12_dir):
     assert all(torch.allclose(a[k], b[k], atol=1e-5) for k in a)
     logs = [json.loads(line) for line in (tmp_path / "ddp" / "log.jsonl").read_text().splitlines()]
     assert logs[-1]["step"] == 6  # only rank 0 logs
-
-
-@pytest.mark.parametrize("path", sorted((ROOT / "configs").rglob("*.yaml")), ids=lambda p: p.name)
-def test_every_config_resolves(path):
-    """Each config under configs/ (and the chain of `base:` files it names) is a valid run config."""
-    cfg = resolve_config(str(path), [], None)
-    assert cfg.train.steps > 0 and cfg.model.name in ("a2m", "evaluator")

@@ -61,6 +61,11 @@ def save_checkpoint(
     return path
 
 
+def phase_folder(run_dir: str | Path, index: int, name: str) -> Path:
+    """Where phase `index` (0-based) of a recipe run keeps its run folder: RUN/NN_name."""
+    return Path(run_dir) / f"{index + 1:02d}_{name}"
+
+
 def resolve_checkpoint(name_or_path: str | Path) -> Path:
     """A checkpoint folder, or the name of a shipped one (e.g. 'humanact12')."""
     p = Path(name_or_path)
@@ -74,7 +79,7 @@ def resolve_checkpoint(name_or_path: str | Path) -> Path:
         except (OSError, ValueError, KeyError, TypeError) as e:
             raise MotionGenError(f"{p / 'recipe.json'}: not a readable recipe record ({e})") from None
         for i in reversed(range(len(names))):
-            ckpt = p / f"{i + 1:02d}_{names[i]}" / "checkpoint"
+            ckpt = phase_folder(p, i, names[i]) / "checkpoint"
             if (ckpt / "config.json").exists():
                 return ckpt
     if (PRETRAINED / str(name_or_path) / "config.json").exists():

@@ -82,16 +82,24 @@ def merge(base: dict, extra: dict) -> dict:
     return out
 
 
-def load_yaml(path: str | Path) -> dict:
+def load_yaml(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict:
+    """A YAML mapping; a `base:` key names a file (relative to this one) whose keys it extends."""
+    path = Path(path)
+    if path.resolve() in _chain:
+        raise MotionGenError(f"{path}: `base:` refers back to itself ({' -> '.join(p.name for p in _chain)})")
+    if path.is_dir():
+        raise MotionGenError(f"{path}: a config must be a YAML file, not a folder")
     try:
-        d = yaml.safe_load(Path(path).read_text())
+        d = yaml.safe_load(path.read_text())
     except FileNotFoundError:
         raise MotionGenError(f"{path}: config file not found") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise MotionGenError(f"{path}: not a readable YAML text file ({e})") from None
     except yaml.YAMLError as e:
         raise MotionGenError(f"{path}: not valid YAML ({str(e).splitlines()[0]})") from None
     if not isinstance(d, dict):
         raise MotionGenError(f"{path}: a config must be a mapping with data/model/train sections")
     if "base" in d:  # a config may extend another one, relative to itself
-        base = load_yaml(Path(path).parent / d.pop("base"))
+        base = load_yaml(path.parent / str(d.pop("base")), (*_chain, path.resolve()))
         d = merge(base, d)
     return d

@@ -23,6 +23,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from motiongen.checkpoint import phase_folder
 from motiongen.config import load_yaml, merge, parse_overrides
 from motiongen.errors import MotionGenError
 from motiongen.models.registry import model_configs
@@ -35,10 +36,6 @@ RECIPE_FILE = "recipe.json"
 class Phase:
     name: str
     config: RunConfig  # its train.out_dir is the phase's own folder
-
-
-def phase_dir(root: str | Path, index: int, name: str) -> Path:
-    return Path(root) / f"{index + 1:02d}_{name}"
 
 
 def phases_from_raw(raw: dict, overrides: list[str], where: str) -> list[Phase]:
@@ -62,7 +59,7 @@ def phases_from_raw(raw: dict, overrides: list[str], where: str) -> list[Phase]:
         current = merge(current, step)
         cfg = build_run_config(merge(current, extra), model_configs())
         root = cfg.train.out_dir
-        cfg.train.out_dir = str(phase_dir(root, i, name))
+        cfg.train.out_dir = str(phase_folder(root, i, name))
         if i > 0 and not step.get("train", {}).get("init_from"):
             cfg.train.init_from = phases[-1].config.train.out_dir
         phases.append(Phase(name, cfg))

@@ -163,6 +163,7 @@ def train_phases(
     until: str | None = None,
     quiet: bool = False,
     dataset: MotionDataset | None = None,
+    extra_hooks: list | None = None,
 ):
     """Run a recipe's phases in order (up to and including `until`): finished phases are skipped,
     a partial one resumes from its checkpoint. Returns the last phase's trainer (or fitted model)."""
@@ -183,5 +184,5 @@ def train_phases(
         if not quiet and len(phases) > 1:
             print(f"{label}: {'resuming' if state == 'partial' else 'training'} in {phase.config.train.out_dir}")
         resume = phase.config.train.out_dir if state == "partial" else None
-        result = train(phase.config, resume=resume, quiet=quiet, dataset=dataset)
+        result = train(phase.config, resume=resume, quiet=quiet, dataset=dataset, extra_hooks=extra_hooks)
     return result
