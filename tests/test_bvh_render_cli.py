@@ -39,6 +39,32 @@ def test_bvh_roundtrip_through_bvhio(tmp_path, name):
     assert read_bvh_skeleton(tmp_path / "m.bvh", recognise=False).mirror_pairs  # left/right guessed from names
 
 
+@pytest.mark.parametrize("name", ["smpl24", "cmu20"])
+def test_convert_round_trips_a_motion_file_through_bvh(tmp_path, name):
+    """npz -> BVH -> npz gives back the same array: a known skeleton is recognised by its joint
+    names and hierarchy and read back in its own joint order, with its name."""
+    from motiongen.data import load_motions
+
+    sk = get_skeleton(name)
+    motion = np.stack([random_motion(name, 12, s) for s in range(3)])
+    save_motions(tmp_path / "m.npz", motion, np.array([0, 1, 1]), ["jump", "sit"], sk, 20)
+    assert main(["data", "convert", str(tmp_path / "m.npz"), "--out", str(tmp_path / "bvh")]) == 0
+    assert main(["data", "convert", str(tmp_path / "bvh"), "--out", str(tmp_path / "back.npz")]) == 0
+    back = load_motions(tmp_path / "back.npz")
+    assert back.skeleton.name == name and back.skeleton.joint_names == sk.joint_names
+    assert np.abs(back.motion - motion).max() < 1e-3  # within 1 mm
+    assert [back.action_names[a] for a in back.action] == ["jump", "sit", "sit"]
+    one = tmp_path / "one.npz"
+    save_motions(one, motion[:1], np.array([0]), ["jump"], sk, 20)
+    assert main(["data", "convert", str(one), "--out", str(tmp_path / "one.bvh")]) == 0
+    x, s, fps = read_bvh(tmp_path / "one.bvh")
+    assert s == sk and fps == pytest.approx(20) and np.abs(x - motion[0]).max() < 1e-3
+    # a hierarchy that is not a known skeleton's keeps the file's order and name
+    f = tmp_path / "one.bvh"
+    f.write_text(f.read_text().replace("left_elbow", "elbow_L"))
+    assert read_bvh(f)[1].name == "one"
+
+
 def test_malformed_bvh(tmp_path):
     f = tmp_path / "bad.bvh"
     f.write_text("HIERARCHY\nROOT hips\n{\n  OFFSET 0 0\n}\n")

@@ -80,3 +80,27 @@ def test_shipped_models_sample_on_real_skeletons(real_data):
         gen = load_pretrained(name)
         x = gen.sample("all", num=1, length=30, seed=0)
         assert x.shape == (C, 30, J, 3) and np.isfinite(x).all()
+
+
+def test_real_clips_round_trip_npz_bvh_npz_within_1mm(humanact12, tmp_path):
+    """A motion file motiongen exported as BVH comes back as the same array on the same skeleton,
+    so it can be evaluated or used as an initial pose."""
+    from motiongen.cli import main
+    from motiongen.data import load_motions, save_motions
+
+    idx = [0, 600, 1190]
+    clips = [humanact12.clips[i][:60] for i in idx]
+    T = min(len(c) for c in clips)
+    motion = np.stack([c[:T] for c in clips])
+    labels = humanact12.actions[idx]
+    save_motions(tmp_path / "real.npz", motion, labels, humanact12.action_names, humanact12.skeleton, humanact12.fps)
+    assert main(["data", "convert", str(tmp_path / "real.npz"), "--out", str(tmp_path / "bvh")]) == 0
+    assert main(["data", "convert", str(tmp_path / "bvh"), "--out", str(tmp_path / "back.npz")]) == 0
+    back = load_motions(tmp_path / "back.npz", skeleton=humanact12.skeleton)
+    err = np.linalg.norm(back.motion - motion, axis=-1)
+    assert back.skeleton.name == "smpl24" and err.max() < 1e-3, f"{err.max():.5f} m"
+    out = tmp_path / "s.npz"
+    assert main(["sample", "--action", "walk", "--length", "8", "--initial-pose", str(tmp_path / "back.npz"),
+                 "--out", str(out)]) == 0  # fmt: skip
+    first = back.motion[0, 0] - back.motion[0, 0, 0]
+    assert np.allclose(load_motions(out).motion[0, 0], first, atol=1e-5)

@@ -61,6 +61,11 @@ def cmd_data_convert(args: argparse.Namespace) -> None:
             targets = [base / f"{i:04d}_{mf.action_names[a]}.bvh" for i, a in enumerate(mf.action)]
         for i, t in enumerate(targets):
             write_bvh(t, mf.motion[i, : mf.lengths[i]], mf.skeleton, mf.fps)
+        if len(targets) > 1 or out.suffix.lower() != ".bvh":  # the labels, so the folder reads back as a dataset
+            from motiongen.data.motionfile import atomic_write
+
+            rows = ["file,action"] + [f"{t.name},{mf.action_names[a]}" for t, a in zip(targets, mf.action)]
+            atomic_write(targets[0].parent / "labels.csv", lambda tmp: Path(tmp).write_text("\n".join(rows) + "\n"))
         print(f"wrote {len(targets)} BVH file(s) to {targets[0].parent if len(targets) > 1 else targets[0]}")
         return
     if out.suffix.lower() != ".npz":
