@@ -10,7 +10,8 @@ from torch import nn
 from motiongen.api import load_pretrained
 from motiongen.models import MODELS, MotionGenerator, register_model
 from motiongen.training.config import TrainConfig
-from motiongen.training.run import resolve_config, train
+from motiongen.training.recipe import load_recipe
+from motiongen.training.run import resolve_config, train, train_phases
 from motiongen.training.steps import ImagePool
 from motiongen.training.trainer import CheckpointHook, HookBase, Trainer
 
@@ -158,6 +159,14 @@ def test_fitted_model_saves_and_loads_like_a_trained_one(tmp_path, humanact12_di
         str(tmp_path / "fit.yaml"), [f"data.path={humanact12_dir}", f"train.out_dir={tmp_path / 'r'}"], None
     )
     fitted = train(cfg, quiet=True)
+    assert (
+        train_phases(
+            load_recipe(tmp_path / "fit.yaml", [f"data.path={humanact12_dir}", f"train.out_dir={tmp_path / 'r'}"]),
+            "fit",
+            quiet=True,
+        )
+        is None
+    )  # done: not refitted
     gen = load_pretrained(tmp_path / "r")
     assert gen.meta["data"]["modality"] == "joints3d" and gen.meta["run"]["model"]["name"] == "test_mean_pose"
     x = gen.sample(["warm_up", "sit"], length=3, seed=0)

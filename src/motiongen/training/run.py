@@ -14,6 +14,7 @@ from motiongen.checkpoint import load_trainer_state, load_weights, read_meta, sa
 from motiongen.data import load_dataset
 from motiongen.data.dataset import MotionDataset
 from motiongen.errors import MotionGenError
+from motiongen.models.base import MotionGenerator
 from motiongen.models.registry import build_model
 from motiongen.training.config import RunConfig
 from motiongen.training.recipe import RECIPE_FILE, Phase, load_recipe, phases_from_raw, read_recipe, write_recipe
@@ -122,7 +123,7 @@ def train(
     out = Path(cfg.train.out_dir)
     if getattr(model, "train_step", None) is None:  # fitted in closed form or by L-BFGS: no loop
         model.fit(ds)
-        save_checkpoint(out / "checkpoint", model, {**meta, "step": 0})
+        save_checkpoint(out / "checkpoint", model, {**meta, "step": 0, "fitted": True})
         return model
     model = model.to(device)
     batcher = ds.batcher(cfg.data.length, cfg.data.scale, cfg.data.mirror, cfg.train.seed, device)
@@ -132,7 +133,7 @@ def train(
     if not quiet:
         hooks.insert(0, ProgressHook(cfg.train.log_every, out / "log.jsonl"))
     if cfg.train.eval_every:
-        if not hasattr(model, "sample"):
+        if not isinstance(model, MotionGenerator):
             raise MotionGenError(f"train.eval_every: model {cfg.model.name!r} does not generate motions")
         hooks.append(EvalHook(cfg.train.eval_every, protocol_eval(cfg, ds, meta), out / "eval.jsonl"))
     trainer = Trainer(model, cfg.train, batcher, meta, hooks + list(extra_hooks or []))
@@ -153,8 +154,8 @@ def phase_state(cfg: RunConfig) -> str:
     ckpt = Path(cfg.train.out_dir) / "checkpoint"
     if not (ckpt / "config.json").exists():
         return "new"
-    step = read_meta(ckpt).get("step", 0)
-    return "done" if step >= cfg.train.steps else "partial"
+    meta = read_meta(ckpt)
+    return "done" if meta.get("fitted") or meta.get("step", 0) >= cfg.train.steps else "partial"
 
 
 def train_phases(
