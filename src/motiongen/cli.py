@@ -184,6 +184,9 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         row = name + (" (" + ", ".join(f"{k} {v:g}" for k, v in changed.items()) + ")" if changed else "")
         row_options[row] = opts
         sources.append(ModelSource(row, draw))
+    if args.windows is not None:
+        _evaluate_windows(args, ds, ev, sources, given, row_options)
+        return
     rows = evaluate(ds, ev, sources, args.reps, args.seed, with_mmd=not args.no_mmd, progress=not args.quiet)
     title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
     print(format_markdown(rows, title))
@@ -196,6 +199,39 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
             info[opt + "s"] = {r: o[opt] for r, o in row_options.items() if opt in o}
         js, md = write_results(rows, args.out, info)
         print(f"wrote {js} and {md}")
+
+
+def _evaluate_windows(args, ds, ev, sources, given, row_options) -> None:
+    """`evaluate --windows W --length T`: consecutive W-frame windows of T-frame samples."""
+    import numpy as np
+
+    from motiongen.metrics.windows import evaluate_windows, format_windows, write_windows
+
+    window = args.windows or ev.length
+    length = args.length or 4 * window
+    draws = []
+    for src in sources:
+        if hasattr(src, "sample"):  # a model, sampled afresh at the long length
+            draws.append((src.name, src.sample))
+        else:  # a samples file: its motions must be long enough
+            if src.mf.motion.shape[1] < length or src.mf.lengths.min() < length:
+                raise MotionGenError(f"{src.name}: --windows needs motions of at least {length} frames in the file")
+
+            def draw(labels, n, seed, mf=src.mf):
+                rng = np.random.default_rng(seed)
+                pick = [rng.choice(np.flatnonzero(mf.action == c)) for c in labels]
+                return mf.motion[pick, :n]
+
+            draws.append((src.name, draw))
+    res = evaluate_windows(ds, ev, draws, length, window, args.reps, args.seed, not args.no_mmd, not args.quiet)
+    title = (f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {length}-frame samples in "
+             f"{window}-frame windows, {args.reps} replications")  # fmt: skip
+    print(format_windows(res, title))
+    if args.out:
+        info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed,
+                "options": given, "row_options": row_options, "action_names": list(ds.action_names)}  # fmt: skip
+        for f in write_windows(res, args.out, info):
+            print(f"wrote {f}")
 
 
 def _load_results(path: str) -> dict:
@@ -384,6 +420,18 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", help="write OUT.json and OUT.md")
     ev.add_argument("--no-mmd", action="store_true", help="skip MMD_avg/MMD_seq")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
+    ev.add_argument(
+        "--windows",
+        type=int,
+        nargs="?",
+        const=0,
+        default=None,
+        metavar="W",
+        help="long-motion evaluation: score consecutive W-frame windows of long samples "
+        "(default W: the evaluator's clip length) and plot each measure against time (OUT.png)",
+    )
+    ev.add_argument("--length", type=int, default=0,
+                    help="with --windows: frames per long sample (default: 4 windows)")  # fmt: skip
     ev.set_defaults(func=cmd_evaluate)
 
     cp = sub.add_parser("compare", help="paired differences between two rows of `evaluate --out` results files")

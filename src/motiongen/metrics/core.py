@@ -162,6 +162,13 @@ def bone_length_std(motion: np.ndarray, parents: list[int] | tuple[int, ...]) ->
     return float(lengths.std(axis=1).mean())
 
 
+def joint_speed(motion: np.ndarray) -> float:
+    """Mean distance a joint moves from one frame to the next, over joints, frames and motions. (N, T, J, 3)."""
+    if motion.shape[1] < 2:
+        return 0.0
+    return float(np.linalg.norm(np.diff(motion, axis=1), axis=-1).mean())
+
+
 def jitter(motion: np.ndarray, fps: float) -> float:
     """Mean norm of the third finite difference of positions (m/s^3). (N, T, J, 3)."""
     if motion.shape[1] < 4:

@@ -34,6 +34,7 @@ from torch import nn
 
 from motiongen.errors import MotionGenError
 from motiongen.models.base import MotionGenerator, SampleOption
+from motiongen.models.layers import GaussianGRU, check_temperature, gaussian_kl, mlp
 from motiongen.models.registry import register_model
 from motiongen.skeleton import Skeleton
 from motiongen.skeleton.kinematics import lie_to_positions, positions_to_lie
@@ -58,24 +59,6 @@ class A2MConfig:
     root_weight: float = 0.8  # lie only: weight of the root trajectory's reconstruction term
     velocity_weight: float = 0.0  # motion-flow term (GlocalNet's); 0 = the published loss
     temperature: float = 1.0  # default sampling temperature (sample, evaluate, the API); training ignores it
-
-
-class GaussianGRU(nn.Module):
-    """Linear embedding -> GRU -> (mu, logvar) of a diagonal Gaussian, for a whole sequence or one step."""
-
-    def __init__(self, input_size: int, hidden: int, latent: int, layers: int):
-        super().__init__()
-        self.embed = nn.Linear(input_size, hidden)
-        self.gru = nn.GRU(hidden, hidden, layers, batch_first=True)
-        self.mu = nn.Linear(hidden, latent)
-        self.logvar = nn.Linear(hidden, latent)
-
-    def forward(
-        self, x: torch.Tensor, h: torch.Tensor | None = None
-    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """x (B, T, in) -> mu, logvar (B, T, Z) and the hidden state (layers, B, H)."""
-        y, h = self.gru(self.embed(x), h)
-        return self.mu(y), self.logvar(y), h
 
 
 class GraphConv(nn.Module):
@@ -133,20 +116,6 @@ class Decoder(nn.Module):
         return self.out(y), h
 
 
-def _mlp(i: int, h: int, o: int) -> nn.Sequential:
-    return nn.Sequential(nn.Linear(i, h), nn.LeakyReLU(0.2), nn.Linear(h, h), nn.LeakyReLU(0.2), nn.Linear(h, o))
-
-
-def gaussian_kl(mu: torch.Tensor, logvar: torch.Tensor, mu_p: torch.Tensor, logvar_p: torch.Tensor) -> torch.Tensor:
-    """KL(N(mu, e^logvar) || N(mu_p, e^logvar_p)), summed over the last dim -> (B,)."""
-    return 0.5 * (logvar_p - logvar + (logvar.exp() + (mu - mu_p) ** 2) / logvar_p.exp() - 1).sum(-1)
-
-
-def check_temperature(temperature: float, name: str = "temperature") -> None:
-    if not (np.isfinite(temperature) and temperature >= 0):
-        raise MotionGenError(f"{name} must be a finite number >= 0, not {temperature}")
-
-
 TEMPERATURE_HELP = (
     "scale of the latent noise's std (1: the learned prior, as published; <1: less diverse); "
     "default: the model's own (model.temperature in its config.json)"
@@ -182,8 +151,8 @@ class ActionToMotion(MotionGenerator):
             head = GCNHead(H, skeleton.adjacency(), cfg.gcn_features, root_translation=lie)
         self.decoder = Decoder(D + C + Z, H, cfg.decoder_layers, D, head)
         if cfg.initial_pose_generator:
-            self.init_encoder = _mlp(D + num_classes, H, 2 * Z)
-            self.init_decoder = _mlp(Z + num_classes, H, D)
+            self.init_encoder = mlp(D + num_classes, H, 2 * Z)
+            self.init_decoder = mlp(Z + num_classes, H, D)
 
     # ---- pose representation -------------------------------------------------------------------
     def encode(self, motion: torch.Tensor) -> torch.Tensor:

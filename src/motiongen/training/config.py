@@ -24,6 +24,7 @@ class DataConfig:
     length: int = 60  # training window in frames
     scale: float = 1.0  # positions are multiplied by this before training (CMU: 1/20, PROTOCOL §1)
     mirror: bool = False  # left/right mirroring as augmentation
+    pad_mask: bool = False  # batches carry a mask of each window's real frames (padding repeats the last pose)
 
 
 @dataclass

@@ -1,0 +1,257 @@
+"""GlocalNet (Battan et al., WACV 2021): long-term, class-aware motion in two stages.
+
+A motion is seen at two rates. Every k-th frame is a key pose; each key is its root-centred body
+pose P_j (J*3) and the root's displacement since the key before, dR_j (3), so a key says nothing
+about where the body is, only how it moved: long samples do not drift out of the training range.
+
+    GloGen   key poses, autoregressive at 1/k of the frame rate, as a conditional VAE:
+             posterior q(z_j | y_1..y_N, a)   bidirectional GRU over the whole key sequence
+             prior     p(z_j | y_<j, a)        GRU over the previous key
+             decoder   y_j = y_{j-1} + D(y_{j-1}, z_j, a)  (residual on the body pose; dR_j direct)
+             first key: from the given initial pose, or g(z_0, a) with z_0 ~ N(0, I)
+    LocGen   the k-1 frames between keys j and j+1, from keys j-1..j+2 and the action: an MLP
+             giving residuals over the linear interpolation between keys j and j+1, so segments
+             meet exactly at the keys and their neighbours carry the velocity across borders.
+
+Loss (the paper's): l1 * L_J + l2 * L_MF, L_J = mean_t ||X_t - X^_t||_2 over the pose vector,
+L_MF = mean_t ||V_t - V^_t||_2 over the motion flow V_t = X_{t+1} - X_t, on the keys for GloGen
+and on the dense frames for LocGen, plus the VAE's KL terms (what keeps samples from one start
+diverse). `stage` picks what a training phase optimises: "global" (GloGen on real keys), "local"
+(LocGen on real keys) or "joint" (both end to end: LocGen on GloGen's reconstructed keys).
+
+Windows padded past a clip's end are masked (`data.pad_mask: true`): the model never learns that
+motion stops where a clip does. Sampling costs T/k recurrent steps and one batched MLP call: linear
+in T, any T >= 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import torch
+from torch import nn
+
+from motiongen.errors import MotionGenError
+from motiongen.models.base import MotionGenerator, SampleOption
+from motiongen.models.layers import GaussianGRU, check_temperature, gaussian_kl, mlp
+from motiongen.models.registry import register_model
+from motiongen.skeleton import Skeleton
+
+
+@dataclass
+class GlocalConfig:
+    name: str = "glocal"
+    key_every: int = 5  # k: one key pose every k frames
+    hidden: int = 256
+    latent: int = 32
+    local_hidden: int = 512
+    stage: Literal["global", "local", "joint"] = "joint"  # what a training phase optimises
+    joint_weight: float = 1.0  # l1 (L_J)
+    flow_weight: float = 1.0  # l2 (L_MF)
+    kl_weight: float = 1e-3
+    initial_kl_weight: float = 1e-3
+    own_prediction_ratio: float = 0.5  # share of iterations that feed GloGen its own keys
+    temperature: float = 1.0  # default sampling temperature; training ignores it
+
+
+def _norm(x: torch.Tensor) -> torch.Tensor:
+    """Euclidean norm over the last dim, with a gradient at 0."""
+    return torch.sqrt((x**2).sum(-1) + 1e-8)
+
+
+def _masked_mean(v: torch.Tensor, m: torch.Tensor) -> torch.Tensor:
+    m = m.to(v.dtype)
+    return (v * m).sum() / m.sum().clamp(min=1.0)
+
+
+TEMPERATURE_HELP = "scale of GloGen's latent noise std (1: the learned prior; <1: less diverse); default: the config's"
+
+
+@register_model("glocal")
+class GlocalNet(MotionGenerator):
+    config_class = GlocalConfig
+    train_step = "supervised"
+    sample_options = (SampleOption("temperature", float, TEMPERATURE_HELP, check_temperature),)
+
+    @classmethod
+    def from_config(cls, cfg: GlocalConfig, facts: dict) -> GlocalNet:
+        return cls(cfg, facts["num_joints"], facts["num_classes"], Skeleton.from_dict(facts["skeleton"]))
+
+    def __init__(self, cfg: GlocalConfig, num_joints: int, num_classes: int, skeleton: Skeleton):
+        super().__init__()
+        if cfg.key_every < 1:
+            raise MotionGenError(f"model.key_every must be >= 1, not {cfg.key_every}")
+        check_temperature(cfg.temperature, "model.temperature")
+        self.config, self.num_joints, self.num_classes, self.root = cfg, num_joints, num_classes, skeleton.root
+        J3, C, H, Z, k = num_joints * 3, num_classes, cfg.hidden, cfg.latent, cfg.key_every
+        self.pose_dim, self.key_dim = J3, J3 + 3
+        D = self.key_dim
+        # GloGen
+        self.post_embed = nn.Linear(D + C, H)
+        self.post_gru = nn.GRU(H, H, 1, batch_first=True, bidirectional=True)
+        self.post_out = nn.Linear(2 * H, 2 * Z)
+        self.prior = GaussianGRU(D + C, H, Z, 1)
+        self.dec_embed = nn.Linear(D + Z + C, H)
+        self.dec_gru = nn.GRU(H, H, 2, batch_first=True)
+        self.dec_out = nn.Linear(H, D)
+        self.init_encoder = mlp(J3 + C, H, 2 * Z)
+        self.init_decoder = mlp(Z + C, H, J3)
+        # LocGen: keys j-1..j+2 (pose + root relative to key j) and the action -> k-1 frames
+        self.local = mlp(4 * D + C, cfg.local_hidden, max(k - 1, 1) * D) if k > 1 else None
+
+    # ---- representation ------------------------------------------------------------------------
+    def _split(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """positions (..., J, 3) -> root-centred pose (..., J*3), root (..., 3)."""
+        root = x[..., self.root, :]
+        return (x - root[..., None, :]).flatten(-2), root
+
+    def _keys(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Key features y (B, N, D) = [P_j, dR_j] of frames 0, k, 2k, ..., with P (B, N, J*3), root (B, N, 3)."""
+        P, root = self._split(x[:, :: self.config.key_every])
+        dR = torch.cat([torch.zeros_like(root[:, :1]), root.diff(dim=1)], 1)
+        return torch.cat([P, dR], -1), P, root
+
+    # ---- GloGen ----------------------------------------------------------------------------------
+    def _step(self, prev: torch.Tensor, a: torch.Tensor, hp, hd, eps: torch.Tensor | None, z=None):
+        """One key from the previous one (B, D): (prior mu, logvar), key, new hidden states."""
+        mu_p, lv_p, hp = self.prior(torch.cat([prev, a], -1)[:, None], hp)
+        if z is None:
+            z = mu_p[:, 0] + eps * (0.5 * lv_p[:, 0]).exp()
+        y, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, a], -1))[:, None], hd)
+        out = self.dec_out(y[:, 0])
+        key = torch.cat([prev[:, : self.pose_dim] + out[:, : self.pose_dim], out[:, self.pose_dim :]], -1)
+        return (mu_p[:, 0], lv_p[:, 0]), key, hp, hd
+
+    def _glogen_train(self, y: torch.Tensor, a: torch.Tensor, own: bool) -> tuple[torch.Tensor, torch.Tensor]:
+        """Reconstructed keys 1..N-1 (B, N-1, D) given the real keys, and the KL per key (B, N-1)."""
+        N = y.shape[1]
+        c = a[:, None].expand(-1, N, -1)
+        h, _ = self.post_gru(self.post_embed(torch.cat([y, c], -1)))
+        mu, lv = self.post_out(h).chunk(2, -1)
+        z = mu + torch.randn_like(mu) * (0.5 * lv).exp()
+        prev, hp, hd, keys, kls = y[:, 0], None, None, [], []
+        for j in range(1, N):
+            (mu_p, lv_p), key, hp, hd = self._step(prev, a, hp, hd, None, z[:, j])
+            kls.append(gaussian_kl(mu[:, j], lv[:, j], mu_p, lv_p))
+            keys.append(key)
+            prev = key if own else y[:, j]
+        return torch.stack(keys, 1), torch.stack(kls, 1)
+
+    # ---- LocGen ----------------------------------------------------------------------------------
+    def _dense(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
+        """Keys' poses P (B, N, J*3) and roots (B, N, 3) -> positions (B, (N-1)k+1, J, 3)."""
+        B, N, _ = P.shape
+        k = self.config.key_every
+        if N == 1 or k == 1:
+            x = P.unflatten(-1, (self.num_joints, 3)) + root[..., None, :]
+            return x
+        idx = torch.arange(N - 1, device=P.device)
+        nb = torch.stack([(idx - 1).clamp(min=0), idx, idx + 1, (idx + 2).clamp(max=N - 1)], -1)  # (N-1, 4)
+        Pn, Rn = P[:, nb], root[:, nb] - root[:, :-1, None]  # (B, N-1, 4, .): roots relative to key j
+        feats = torch.cat([Pn, Rn], -1).flatten(-2)  # (B, N-1, 4D)
+        out = self.local(torch.cat([feats, a[:, None].expand(-1, N - 1, -1)], -1))
+        out = out.unflatten(-1, (k - 1, self.key_dim))  # (B, N-1, k-1, D)
+        w = torch.arange(1, k, device=P.device, dtype=P.dtype)[:, None] / k  # (k-1, 1)
+        lerp_P = Pn[:, :, 1:2] * (1 - w) + Pn[:, :, 2:3] * w  # (B, N-1, k-1, J*3)
+        lerp_R = Rn[:, :, 2:3] * w
+        mid_P = lerp_P + out[..., : self.pose_dim]
+        mid_R = lerp_R + out[..., self.pose_dim :] + root[:, :-1, None]
+        seg_P = torch.cat([P[:, :-1, None], mid_P], 2).flatten(1, 2)  # (B, (N-1)k, J*3)
+        seg_R = torch.cat([root[:, :-1, None], mid_R], 2).flatten(1, 2)
+        Pall, Rall = torch.cat([seg_P, P[:, -1:]], 1), torch.cat([seg_R, root[:, -1:]], 1)
+        return Pall.unflatten(-1, (self.num_joints, 3)) + Rall[..., None, :]
+
+    # ---- training ------------------------------------------------------------------------------
+    def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Loss terms for motion (B, T, J, 3) root-offset, action (B,), optional mask (B, T) of real frames."""
+        cfg, k = self.config, self.config.key_every
+        x = batch["motion"]
+        T = (x.shape[1] - 1) // k * k + 1  # whole segments only
+        if T < k + 1:
+            raise MotionGenError(f"glocal: training windows need at least {k + 1} frames (data.length)")
+        x = x[:, :T]
+        mask = batch.get("mask", torch.ones(x.shape[:2], dtype=torch.bool, device=x.device))[:, :T]
+        last = x[torch.arange(len(x)), (mask.sum(1) - 1).clamp(min=0)]  # (B, J, 3): each clip's last real frame
+        x = torch.where(mask[..., None, None], x, last[:, None])  # padding is its last pose, whatever was there
+        a = nn.functional.one_hot(batch["action"], self.num_classes).float()
+        y, P, root = self._keys(x)
+        kmask = mask[:, ::k]
+        terms: dict[str, torch.Tensor] = {}
+        # the first key: the initial-pose generator (a CVAE on P_0)
+        mu0, lv0 = self.init_encoder(torch.cat([P[:, 0], a], -1)).chunk(2, -1)
+        P0 = self.init_decoder(torch.cat([mu0 + torch.randn_like(mu0) * (0.5 * lv0).exp(), a], -1))
+        if cfg.stage in ("global", "joint"):
+            own = bool(torch.rand(()) < cfg.own_prediction_ratio)
+            keys, kl = self._glogen_train(y, a, own)
+            m = kmask[:, 1:]
+            l_j = _masked_mean(_norm(keys[..., : self.pose_dim] - y[:, 1:, : self.pose_dim]), m)
+            l_j = l_j + _masked_mean(_norm(keys[..., self.pose_dim :] - y[:, 1:, self.pose_dim :]), m)
+            full = torch.cat([y[:, :1], keys], 1)
+            l_mf = _masked_mean(_norm(full.diff(dim=1) - y.diff(dim=1)), m)
+            terms["key_joint"] = cfg.joint_weight * l_j
+            terms["key_flow"] = cfg.flow_weight * l_mf
+            terms["kl"] = cfg.kl_weight * _masked_mean(kl, m)
+            terms["init_joint"] = cfg.joint_weight * _norm(P0 - P[:, 0]).mean()
+            kl0 = gaussian_kl(mu0, lv0, torch.zeros_like(mu0), torch.zeros_like(lv0)).mean()
+            terms["init_kl"] = cfg.initial_kl_weight * kl0
+            terms["_kl_raw"] = _masked_mean(kl, m).detach()
+        if cfg.stage in ("local", "joint"):
+            if cfg.stage == "joint":  # LocGen on GloGen's keys: their roots integrate the predicted dR
+                Pk = full[..., : self.pose_dim]
+                Rk = full[..., self.pose_dim :].cumsum(1) + root[:, :1]
+            else:
+                Pk, Rk = P, root
+            dense = self._dense(Pk, Rk, a)  # (B, T, J, 3)
+            d_pose, d_root = self._split(dense)
+            t_pose, t_root = self._split(x)
+            l_j = _masked_mean(_norm(d_pose - t_pose), mask) + _masked_mean(_norm(d_root - t_root), mask)
+            both = mask[:, 1:] & mask[:, :-1]
+            l_mf = _masked_mean(_norm(dense.diff(dim=1).flatten(-2) - x.diff(dim=1).flatten(-2)), both)
+            terms["joint"] = cfg.joint_weight * l_j
+            terms["flow"] = cfg.flow_weight * l_mf
+        return terms
+
+    # ---- generation ----------------------------------------------------------------------------
+    def _num_keys(self, length: int) -> int:
+        return (length - 1 + self.config.key_every - 1) // self.config.key_every + 1
+
+    def make_noise(self, batch: int, length: int, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
+        """All the randomness of `sample`: GloGen's per-key noise and the first key's."""
+        Z = self.config.latent
+        return {
+            "eps": torch.randn(batch, self._num_keys(length), Z, generator=generator),
+            "eps0": torch.randn(batch, Z, generator=generator),
+        }
+
+    def _sample(self, action, length, noise, generator, initial_pose, action_weights, temperature):
+        B, k = len(action), self.config.key_every
+        dev = next(self.parameters()).device
+        N = self._num_keys(length)
+        noise = noise or self.make_noise(B, length, generator)
+        if tuple(noise["eps"].shape[:2]) != (B, N) or len(noise["eps0"]) != B:
+            raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, keys), not {(B, N)}")
+        eps, eps0 = temperature * noise["eps"].to(dev), temperature * noise["eps0"].to(dev)
+        a = nn.functional.one_hot(action.to(dev), self.num_classes).float()
+        given_keys = 0
+        if initial_pose is not None:
+            g = initial_pose.to(dev).float()
+            gy, gP, groot = self._keys(g)
+            given_keys = gy.shape[1]
+            P0, root0 = gP[:, 0], groot[:, 0]
+        else:
+            P0, root0 = self.init_decoder(torch.cat([eps0, a], -1)), torch.zeros(B, 3, device=dev)
+        prev = torch.cat([P0, torch.zeros(B, 3, device=dev)], -1)
+        keys, hp, hd = [prev], None, None
+        for j in range(1, N):
+            _, key, hp, hd = self._step(prev, a, hp, hd, eps[:, j])
+            if j < given_keys:
+                key = gy[:, j]
+            keys.append(key)
+            prev = key
+        y = torch.stack(keys, 1)
+        Pk, Rk = y[..., : self.pose_dim], y[..., self.pose_dim :].cumsum(1) + root0[:, None]
+        x = self._dense(Pk, Rk, a)[:, :length]
+        if initial_pose is not None:
+            x[:, : initial_pose.shape[1]] = initial_pose.to(dev).float()
+        return x

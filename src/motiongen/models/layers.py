@@ -1,0 +1,41 @@
+"""Layers shared by more than one model family."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from motiongen.errors import MotionGenError
+
+
+class GaussianGRU(nn.Module):
+    """Linear embedding -> GRU -> (mu, logvar) of a diagonal Gaussian, for a whole sequence or one step."""
+
+    def __init__(self, input_size: int, hidden: int, latent: int, layers: int):
+        super().__init__()
+        self.embed = nn.Linear(input_size, hidden)
+        self.gru = nn.GRU(hidden, hidden, layers, batch_first=True)
+        self.mu = nn.Linear(hidden, latent)
+        self.logvar = nn.Linear(hidden, latent)
+
+    def forward(
+        self, x: torch.Tensor, h: torch.Tensor | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """x (B, T, in) -> mu, logvar (B, T, Z) and the hidden state (layers, B, H)."""
+        y, h = self.gru(self.embed(x), h)
+        return self.mu(y), self.logvar(y), h
+
+
+def mlp(i: int, h: int, o: int) -> nn.Sequential:
+    return nn.Sequential(nn.Linear(i, h), nn.LeakyReLU(0.2), nn.Linear(h, h), nn.LeakyReLU(0.2), nn.Linear(h, o))
+
+
+def gaussian_kl(mu: torch.Tensor, logvar: torch.Tensor, mu_p: torch.Tensor, logvar_p: torch.Tensor) -> torch.Tensor:
+    """KL(N(mu, e^logvar) || N(mu_p, e^logvar_p)), summed over the last dim -> (B,)."""
+    return 0.5 * (logvar_p - logvar + (logvar.exp() + (mu - mu_p) ** 2) / logvar_p.exp() - 1).sum(-1)
+
+
+def check_temperature(temperature: float, name: str = "temperature") -> None:
+    if not (np.isfinite(temperature) and temperature >= 0):
+        raise MotionGenError(f"{name} must be a finite number >= 0, not {temperature}")

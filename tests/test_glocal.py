@@ -1,0 +1,88 @@
+"""GlocalNet's own behaviour (the generator mixin covers the interface): its stages, long sampling,
+continuity at key poses, diversity from one start, and masked padding."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from motiongen.api import load_pretrained
+from motiongen.models.glocal import GlocalConfig, GlocalNet
+from motiongen.skeleton import get_skeleton
+from motiongen.training.recipe import load_recipe
+from motiongen.training.run import train_phases
+
+TINY = Path(__file__).resolve().parent.parent / "configs" / "tiny"
+
+
+def _model(k=3):
+    torch.manual_seed(0)
+    return GlocalNet(GlocalConfig(key_every=k, hidden=16, latent=4, local_hidden=16), 24, 3, get_skeleton("smpl24"))
+
+
+@pytest.mark.parametrize("stage, terms", [("global", {"key_joint", "key_flow", "kl", "init_joint", "init_kl"}),
+                                          ("local", {"joint", "flow"}),
+                                          ("joint", {"key_joint", "key_flow", "kl", "joint", "flow"})])  # fmt: skip
+def test_each_stage_trains_its_own_part(stage, terms):
+    m = _model()
+    m.config.stage = stage
+    batch = {"motion": torch.randn(4, 13, 24, 3) * 0.1, "action": torch.tensor([0, 1, 2, 0])}
+    out = m(batch)
+    assert terms <= set(out)
+    sum(v for k, v in out.items() if not k.startswith("_")).backward()
+    has_grad = {n.split(".")[0] for n, p in m.named_parameters() if p.grad is not None and p.grad.abs().sum() > 0}
+    assert ("local" in has_grad) == (stage != "global")
+    assert ("dec_gru" in has_grad) == (stage != "local")
+
+
+def test_padding_past_a_clip_is_masked():
+    m = _model()
+    m.config.stage = "local"
+    x = torch.randn(2, 13, 24, 3) * 0.1
+    mask = torch.ones(2, 13, dtype=torch.bool)
+    mask[:, 7:] = False
+    a = m({"motion": x, "action": torch.tensor([0, 1]), "mask": mask})
+    y = x.clone()
+    y[:, 7:] += 5.0  # what lies under the mask does not count
+    b = m({"motion": y, "action": torch.tensor([0, 1]), "mask": mask})
+    assert torch.allclose(a["joint"], b["joint"])
+
+
+@pytest.mark.parametrize("length", [1, 2, 3, 4, 10, 1200])
+def test_any_length_and_keys_are_hit_exactly(length):
+    m = _model(k=3).eval()
+    noise = m.make_noise(2, length, torch.Generator().manual_seed(0))
+    x = m.sample(torch.tensor([0, 2]), length, noise=noise)
+    assert x.shape == (2, length, 24, 3) and torch.isfinite(x).all()
+    if length >= 4:  # LocGen's frames end where the next segment starts: continuous at every key
+        step = (x[:, 1:] - x[:, :-1]).norm(dim=-1).mean(-1)  # (B, T-1)
+        assert step.max() < 10 * step.median() + 1e-6
+
+
+def test_sampling_cost_is_linear_in_length():
+    import time
+
+    m = _model(k=5).eval()
+    a = torch.zeros(8, dtype=torch.long)
+
+    def timed(T):
+        best = 1e9
+        for _ in range(3):
+            t = time.perf_counter()
+            m.sample(a, T, seed=0)
+            best = min(best, time.perf_counter() - t)
+        return best
+
+    assert timed(1200) < 4 * 5 * timed(240) + 0.05  # 5x the frames: well under quadratic
+
+
+def test_different_samples_and_actions_from_the_same_start(tmp_path, humanact12_dir):
+    phases = load_recipe(TINY / "glocal.yaml", [f"data.path={humanact12_dir}", f"train.out_dir={tmp_path}"])
+    train_phases(phases, "tiny", quiet=True)
+    gen = load_pretrained(tmp_path)
+    start = np.random.default_rng(0).normal(scale=0.1, size=(4, 24, 3)).astype(np.float32)
+    same = gen.sample_labels(np.array([0, 0]), 20, 0, initial_pose=start)
+    assert np.allclose(same[:, :4], start, atol=1e-5) and not np.allclose(same[0, 4:], same[1, 4:])
+    other = gen.sample_labels(np.array([1, 1]), 20, 0, initial_pose=start)
+    assert not np.allclose(same[:, 4:], other[:, 4:])
