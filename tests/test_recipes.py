@@ -33,11 +33,18 @@ def _recorded_runs(shipped: str) -> list[tuple[int, dict]]:
     return runs[::-1]
 
 
-@pytest.mark.parametrize(
-    "recipe, shipped",
-    [("a2m_humanact12", "humanact12"), ("a2m_cmu", "cmu"), ("evaluator_humanact12", "evaluator_humanact12"),
-     ("evaluator_cmu", "evaluator_cmu")],
-)  # fmt: skip
+# every shipped weight file, and the recipe that reproduces it
+SHIPPED = {
+    "humanact12": "a2m_humanact12",
+    "cmu": "a2m_cmu",
+    "evaluator_humanact12": "evaluator_humanact12",
+    "evaluator_cmu": "evaluator_cmu",
+    "glocal_humanact12": "glocal_humanact12",
+    "glocal_cmu": "glocal_cmu",
+}
+
+
+@pytest.mark.parametrize("shipped, recipe", sorted(SHIPPED.items()))
 def test_recipe_resolves_to_the_configs_the_shipped_weights_record(recipe, shipped):
     phases, runs = load_recipe(CONFIGS / f"{recipe}.yaml"), _recorded_runs(shipped)
     assert len(phases) == len(runs)
@@ -56,9 +63,9 @@ def test_recipe_resolves_to_the_configs_the_shipped_weights_record(recipe, shipp
 
 
 def test_configs_holds_only_recipes():
-    """One recipe per model and dataset, plus tiny/ for tests; experiments live in docs/experiments.md."""
-    names = sorted(p.stem for p in CONFIGS.glob("*.yaml"))
-    assert names == ["a2m_cmu", "a2m_humanact12", "evaluator_cmu", "evaluator_humanact12"]
+    """One recipe per shipped model, plus tiny/ for tests; experiments live in docs/experiments.md."""
+    assert sorted(p.stem for p in CONFIGS.glob("*.yaml")) == sorted(SHIPPED.values())
+    assert sorted(p.name for p in PRETRAINED.iterdir() if p.is_dir()) == sorted(SHIPPED)
 
 
 @pytest.mark.parametrize("path", sorted(CONFIGS.rglob("*.yaml")), ids=lambda p: p.name)

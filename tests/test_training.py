@@ -156,6 +156,8 @@ def test_resume_continues_exactly(tmp_path, humanact12_dir):
         )
     cfg = resolve_config(None, [], str(tmp_path / "part"))
     assert cfg.train.steps == 6 and cfg.train.out_dir == str(tmp_path / "part")
+    # Ctrl-C keeps every finished step: the checkpoint is at step 5, not the last periodic one (3)
+    assert json.loads((tmp_path / "part" / "checkpoint" / "config.json").read_text())["step"] == 5
     resumed = train(cfg, resume=str(tmp_path / "part"), quiet=True)
     assert [h["loss"] for h in resumed.history] == pytest.approx([h["loss"] for h in full.history], rel=1e-6, abs=1e-9)
     a, b = _weights(tmp_path / "full"), _weights(tmp_path / "part")
@@ -242,3 +244,40 @@ def test_two_process_ddp_matches_one_process(tmp_path, humanact12_dir):
     assert all(torch.allclose(a[k], b[k], atol=1e-5) for k in a)
     logs = [json.loads(line) for line in (tmp_path / "ddp" / "log.jsonl").read_text().splitlines()]
     assert logs[-1]["step"] == 6  # only rank 0 logs
+
+
+@pytest.mark.slow
+def test_ctrl_c_saves_and_says_how_to_resume(tmp_path, humanact12_dir):
+    """A real SIGINT in `motiongen train`: a checkpoint at the current step, one line saying how to
+    resume, and --resume finishing the run."""
+    import signal
+    import time
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    cmd = [sys.executable, "-m", "motiongen", "train", "--config", str(TINY / "a2m.yaml"), f"data.path={humanact12_dir}",
+           f"train.out_dir={tmp_path}", "train.steps=100000", "train.ckpt_every=0"]  # fmt: skip
+    p = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True)
+    log = tmp_path / "log.jsonl"
+    t0 = time.time()
+    while not (log.exists() and log.read_text().count("\n") >= 3) and time.time() - t0 < 120:
+        time.sleep(0.2)
+    p.send_signal(signal.SIGINT)
+    err = p.communicate(timeout=60)[1]
+    assert p.returncode == 130 and "Traceback" not in err
+    assert "--resume" in err and "interrupted at step" in err
+    step = json.loads((tmp_path / "checkpoint" / "config.json").read_text())["step"]
+    assert step >= 6
+    r = subprocess.run([sys.executable, "-m", "motiongen", "train", "--resume", str(tmp_path), f"train.steps={step + 2}"],
+                       env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads((tmp_path / "checkpoint" / "config.json").read_text())["step"] == step + 2
+
+
+def test_a_kill_between_the_checkpoint_renames_is_recovered(tmp_path, humanact12_dir):
+    """save_checkpoint renames the old folder aside, then the new one in: a kill between the two
+    leaves only `.checkpoint.old`, which loading puts back."""
+    train(_cfg("a2m", tmp_path, humanact12_dir), quiet=True)
+    before = load_pretrained(tmp_path).sample(["walk"], length=4, seed=0)
+    os.replace(tmp_path / "checkpoint", tmp_path / ".checkpoint.old")
+    assert np.array_equal(load_pretrained(tmp_path).sample(["walk"], length=4, seed=0), before)
+    assert (tmp_path / "checkpoint" / "config.json").exists() and not (tmp_path / ".checkpoint.old").exists()

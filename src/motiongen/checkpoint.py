@@ -61,6 +61,13 @@ def save_checkpoint(
     return path
 
 
+def _recover(path: Path) -> None:
+    """A kill between save_checkpoint's two renames leaves only `.NAME.old`: put it back."""
+    old = path.with_name(f".{path.name}.old")
+    if not path.exists() and (old / "config.json").exists():
+        os.replace(old, path)
+
+
 def phase_folder(run_dir: str | Path, index: int, name: str) -> Path:
     """Where phase `index` (0-based) of a recipe run keeps its run folder: RUN/NN_name."""
     return Path(run_dir) / f"{index + 1:02d}_{name}"
@@ -69,6 +76,8 @@ def phase_folder(run_dir: str | Path, index: int, name: str) -> Path:
 def resolve_checkpoint(name_or_path: str | Path) -> Path:
     """A checkpoint folder, or the name of a shipped one (e.g. 'humanact12')."""
     p = Path(name_or_path)
+    _recover(p)
+    _recover(p / "checkpoint")
     if (p / "config.json").exists():
         return p
     if (p / "checkpoint" / "config.json").exists():  # a training run's folder

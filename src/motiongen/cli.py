@@ -11,11 +11,47 @@ from pathlib import Path
 from motiongen.errors import MotionGenError
 
 
-def _data_path(arg: str | None) -> str:
-    path = arg or os.environ.get("MOTIONGEN_DATA")
-    if not path:
+def _data_path(arg: str | None, hint: str | None = None) -> str:
+    """--data, or MOTIONGEN_DATA: the folder holding the datasets (humanact12/, cmu_a2m/), from
+    which `hint` (a checkpoint's training set) picks one, or a dataset folder itself."""
+    if arg:
+        return arg
+    root = os.environ.get("MOTIONGEN_DATA")
+    if not root:
         raise MotionGenError("no dataset given: pass --data PATH or set MOTIONGEN_DATA")
-    return path
+    from motiongen.data import detect_format
+
+    try:
+        detect_format(root)
+        return root  # MOTIONGEN_DATA is itself a dataset
+    except MotionGenError:
+        pass
+    subs = sorted(d.name for d in Path(root).iterdir() if d.is_dir()) if Path(root).is_dir() else []
+    if hint and hint in subs:
+        return str(Path(root) / hint)
+    if len(subs) == 1:
+        return str(Path(root) / subs[0])
+    raise MotionGenError(f"MOTIONGEN_DATA={root} holds {', '.join(subs) or 'no datasets'}: pass --data {root}/NAME")
+
+
+def _check_out(path: str | Path, what: str = "output") -> Path:
+    """An output path we can write, checked before any work: not a folder, in a writable folder."""
+    p = Path(path)
+    if p.is_dir():
+        raise MotionGenError(f"{p}: the {what} is a folder; give a file name")
+    parent = p.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise MotionGenError(f"{p}: cannot write the {what}: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise MotionGenError(f"{p}: cannot write the {what}: {parent} is not writable")
+    return p
+
+
+def _positive(name: str, value, minimum=1) -> None:
+    if value is not None and not value >= minimum:
+        raise MotionGenError(f"{name} must be at least {minimum}, not {value}")
 
 
 # ---- data ----------------------------------------------------------------------------------------
@@ -52,6 +88,10 @@ def cmd_data_convert(args: argparse.Namespace) -> None:
     from motiongen.data.transforms import crop_or_pad
 
     src, out = Path(args.input), Path(args.out)
+    if args.length < 0:
+        raise MotionGenError(f"--length must be 0 (the longest clip) or a number of frames, not {args.length}")
+    if out.suffix.lower() == ".bvh" and src.suffix.lower() == ".bvh":
+        raise MotionGenError(f"{out}: BVH -> BVH is not a conversion; write a .npz (data convert {src} --out X.npz)")
     if out.suffix.lower() == ".bvh" or (src.suffix.lower() == ".npz" and out.suffix == ""):
         mf = load_motions(src)
         if len(mf) == 1 and out.suffix.lower() == ".bvh":
@@ -84,6 +124,12 @@ def cmd_render(args: argparse.Namespace) -> None:
     from motiongen.data import load_motions
     from motiongen.render import render_file
 
+    _positive("--max", args.max)
+    _positive("--every", args.every)
+    _positive("--cols", args.cols)
+    if args.fps is not None and not (args.fps > 0 and args.fps < 1e4):
+        raise MotionGenError(f"--fps must be a positive number of frames per second, not {args.fps}")
+    _check_out(args.out)
     mf = load_motions(args.file)
     index = list(range(len(mf)))[: args.max] if args.index is None else args.index
     for i in index:
@@ -120,7 +166,7 @@ def cmd_evaluator_train(args: argparse.Namespace) -> None:
     from motiongen.metrics.evaluator import dataset_protocol
     from motiongen.training.run import resolve_config, train
 
-    ds = load_dataset(_data_path(args.data))
+    ds = load_dataset(_data_path(args.data, "humanact12"))
     proto = dataset_protocol(ds.skeleton.name)
     length, scale = proto.length, proto.scale
     base = Path(__file__).resolve().parent / "configs" / "evaluator.yaml"
@@ -131,11 +177,11 @@ def cmd_evaluator_train(args: argparse.Namespace) -> None:
     print(f"evaluator checkpoint in {Path(args.out) / 'checkpoint'}")
 
 
-def _load_eval_data(args: argparse.Namespace):
+def _load_eval_data(args: argparse.Namespace, hint: str | None = None):
     from motiongen.data import load_dataset
     from motiongen.metrics.protocol import evaluator_for
 
-    ds = load_dataset(_data_path(args.data))
+    ds = load_dataset(_data_path(args.data, hint))
     return ds, evaluator_for(ds, args.evaluator)
 
 
@@ -160,13 +206,16 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
     if args.reps < 1:
         raise MotionGenError(f"--reps must be at least 1, not {args.reps}")
+    if args.out:
+        _check_out(str(args.out) + ".json", "results file")
     samples, checkpoints = args.samples or [], args.checkpoint or []
     names = _row_names([*samples, *checkpoints])
     gens = [load_pretrained(c) for c in checkpoints]
     given = _model_options(gens, args.model_options, "evaluate")
     # each model's options, checked before any data is loaded (a bad value costs no waiting)
     resolved = [g.model.resolve_options({k: v for k, v in given.items() if k in g.model.option_names()}) for g in gens]
-    ds, ev = _load_eval_data(args)
+    hint = gens[0].meta["data"].get("source") if gens else None
+    ds, ev = _load_eval_data(args, hint)
     sources = []
     for f, name in zip(samples, names[: len(samples)]):
         sources.append(check_file_source(ds, load_motions(f, skeleton=ds.skeleton), name, f))
@@ -299,8 +348,20 @@ def cmd_sample(args: argparse.Namespace) -> None:
 
     from motiongen.api import load_pretrained, write_samples
 
+    _positive("--num", args.num)
+    _positive("--length", args.length)
+    if args.length > MAX_FRAMES:
+        raise MotionGenError(f"--length {args.length} is beyond the {MAX_FRAMES:,}-frame maximum")
+    for f in (args.out, args.gif, args.mp4, args.png):
+        if f:
+            _check_out(f)
     gen = load_pretrained(args.checkpoint)
     options = _model_options([gen], args.model_options, "sample")
+    n = args.num * (len(gen.action_names) if args.action == "all" else len(args.action.split(",")))
+    need = n * args.length * gen.skeleton.num_joints * 3 * 4
+    if need > MAX_BYTES:
+        raise MotionGenError(f"{n:,} motions of {args.length:,} frames need {need / 2**30:.1f} GiB; "
+                             f"at most {MAX_BYTES / 2**30:.0f} GiB per call: sample fewer or shorter ones")  # fmt: skip
     labels = np.repeat(
         gen.action_indices([a.strip() for a in args.action.split(",")] if args.action != "all" else "all"), args.num
     )
@@ -331,6 +392,10 @@ def cmd_demo(args: argparse.Namespace) -> None:
     options = _model_options([load_pretrained(args.checkpoint)], args.model_options, "demo")
     index = make_demo(args.out, args.checkpoint, args.seed, **options)
     print(f"demo written to {index.parent.resolve()}/ (open {index.resolve()})")
+
+
+MAX_FRAMES = 100_000  # frames per sampled motion (83 min at 20 fps)
+MAX_BYTES = 4 * 2**30  # the sampled array's size
 
 
 # ---- model options -------------------------------------------------------------------------------
@@ -457,20 +522,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     ip = sub.add_parser("interpolate", help="morph between two noise samples of a class, or across classes",
                         epilog=MODEL_OPTIONS_HELP)  # fmt: skip
-    ip.add_argument("--checkpoint", default="humanact12")
+    ip.add_argument("--checkpoint", default="humanact12", help="a checkpoint/run folder or a shipped name")
     ip.add_argument("--from", dest="start", required=True, help="action to start from")
     ip.add_argument("--to", dest="end", help="action to end at (omit: two samples of --from)")
-    ip.add_argument("--steps", type=int, default=6)
-    ip.add_argument("--length", type=int, default=60)
-    ip.add_argument("--seed", type=int, default=0)
+    ip.add_argument("--steps", type=int, default=6, help="motions from start to end")
+    ip.add_argument("--length", type=int, default=60, help="frames per motion")
+    ip.add_argument("--seed", type=int, default=0, help="seed of the two noise draws")
     ip.add_argument("--out", required=True, help="prefix: writes PREFIX.npz, PREFIX.gif, PREFIX.png")
     ip.set_defaults(func=cmd_interpolate)
 
     dm = sub.add_parser("demo", help="one motion per HumanAct12 action from the shipped model, as a web page",
                         epilog=MODEL_OPTIONS_HELP)  # fmt: skip
-    dm.add_argument("--out", default="demo")
-    dm.add_argument("--checkpoint", default="humanact12")
-    dm.add_argument("--seed", type=int, default=0)
+    dm.add_argument("--out", default="demo", help="the folder to write the page and its files to")
+    dm.add_argument("--checkpoint", default="humanact12", help="the generator of the one-motion-per-action part")
+    dm.add_argument("--seed", type=int, default=0, help="sampling seed")
     dm.set_defaults(func=cmd_demo)
 
     tr = sub.add_parser(
@@ -481,7 +546,27 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--until", help="stop after this phase of the recipe")
     tr.add_argument("overrides", nargs="*", help="section.key=value, e.g. train.steps=100 model.decoder=gcn")
     tr.set_defaults(func=cmd_train)
+    _show_defaults(p)
     return p
+
+
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Shows an option's default where it has one worth saying (not None or False)."""
+
+    def _get_help_string(self, action):
+        h = action.help or ""
+        if action.default not in (None, False, argparse.SUPPRESS) and "%(default)" not in h and action.option_strings:
+            h += " (default: %(default)s)"
+        return h
+
+
+def _show_defaults(parser: argparse.ArgumentParser) -> None:
+    """Every subcommand's --help shows each option's default."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                sub.formatter_class = _DefaultsFormatter
+                _show_defaults(sub)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -498,6 +583,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("motiongen: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into `head`: not an error
+        return 0
+    except OSError as e:  # a path we could not read or write: say which, in one line
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"motiongen: error: {where}{e.strerror or e}", file=sys.stderr)
+        return 1
     return 0
 
 

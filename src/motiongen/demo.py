@@ -1,4 +1,5 @@
-"""`make demo`: one motion per action from a shipped model, written as files and a web page."""
+"""`make demo`: one motion per action from a shipped model, and a long (20 s) one per action from
+the shipped GlocalNet, written as files and a web page."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from motiongen.api import load_pretrained, write_samples
+from motiongen.errors import MotionGenError
 
 PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>motiongen demo</title>
@@ -23,12 +25,47 @@ model <code>{model}</code> (seed {seed}{options}). Blue: left side, red: right s
 <h2>Files</h2><p><a href="samples.npz">samples.npz</a> (the motion file format: motion (N, T, J, 3),
 action, action_names, skeleton, fps)</p>
 <table><tr><th>#</th><th>action</th><th>BVH</th></tr>{rows}</table>
-</body></html>
+{long}</body></html>
+"""
+
+LONG = """<h2>Long motion: {seconds:g} s per action</h2>
+<p>{frames} frames per action ({seconds:g} s at {fps:g} fps) from the shipped GlocalNet <code>{model}</code>
+(seed {seed}): key poses every few frames, then the frames between them. The animation shows every
+{every}nd frame. Files: <a href="long.npz">long.npz</a>, one BVH per action in <a href="long_bvh/">long_bvh/</a>.</p>
+<img src="long.gif" alt="a long motion per action">
 """
 
 
+def long_section(out: Path, checkpoint: str, seed: int, seconds: float, every: int = 2) -> str:
+    """A long motion per action from a shipped long-term model, as files and a GIF; '' if it is not there."""
+    from motiongen.data import save_motions
+    from motiongen.data.bvh import write_bvh
+    from motiongen.render import render_file
+
+    try:
+        gen = load_pretrained(checkpoint)
+    except MotionGenError:
+        return ""
+    labels = np.arange(len(gen.action_names))
+    frames = int(round(seconds * gen.fps))
+    motion = gen.sample_labels(labels, frames, seed)
+    save_motions(out / "long.npz", motion, labels, gen.action_names, gen.skeleton, gen.fps)
+    titles = [gen.action_names[i] for i in labels]
+    render_file([m[::every] for m in motion], gen.skeleton, out / "long.gif", gen.fps / every, titles, cols=6)
+    for i, m in zip(labels, motion):
+        write_bvh(out / "long_bvh" / f"{i:03d}_{gen.action_names[i]}.bvh", m, gen.skeleton, gen.fps)
+    return LONG.format(seconds=seconds, frames=frames, fps=gen.fps, model=html.escape(checkpoint), seed=seed,
+                       every=every)  # fmt: skip
+
+
 def make_demo(
-    out: str | Path = "demo", checkpoint: str = "humanact12", seed: int = 0, length: int = 60, **options
+    out: str | Path = "demo",
+    checkpoint: str = "humanact12",
+    seed: int = 0,
+    length: int = 60,
+    long_checkpoint: str | None = "glocal_humanact12",
+    long_seconds: float = 20.0,
+    **options,
 ) -> Path:
     t0 = time.perf_counter()
     out = Path(out)
@@ -52,6 +89,7 @@ def make_demo(
         seed=seed,
         options="".join(f", {html.escape(k)} {v:g}" for k, v in gen.model.resolve_options(options).items()),
         rows=rows,
+        long=long_section(out, long_checkpoint, seed, long_seconds) if long_checkpoint else "",
     )
     (out / "index.html").write_text(page)
     print(f"sampled and rendered {len(labels)} motions in {time.perf_counter() - t0:.1f} s")

@@ -132,8 +132,11 @@ def read_bvh(path: str | Path) -> tuple[np.ndarray, Skeleton, float]:
     else:
         offsets = np.array([list(j.Offset) for j in joints], dtype=np.float64)
         skel = Skeleton.from_hierarchy(Path(path).stem, names, parents, offsets)
-    fps = 1.0 / bvh.FrameTime if bvh.FrameTime > 0 else 30.0
-    return x, skel, fps
+    if not bvh.FrameTime > 0 or not np.isfinite(bvh.FrameTime):
+        raise MotionGenError(
+            f"{path}: malformed BVH: Frame Time must be a positive number of seconds, not {bvh.FrameTime}"
+        )
+    return x, skel, 1.0 / bvh.FrameTime
 
 
 def write_bvh(path: str | Path, positions: np.ndarray, skeleton: Skeleton, fps: float) -> None:

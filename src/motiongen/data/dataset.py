@@ -123,22 +123,33 @@ class MotionDataset:
 
 def check_motion(x: np.ndarray, num_joints: int, where: str) -> np.ndarray:
     """Validate one clip (T, J, 3) and return it as float32; `where` names the file in errors."""
-    if not isinstance(x, np.ndarray) or x.dtype == object or not np.issubdtype(x.dtype, np.number):
-        raise MotionGenError(f"{where}: not a numeric array")
+    if not isinstance(x, np.ndarray) or not (np.issubdtype(x.dtype, np.floating) or np.issubdtype(x.dtype, np.integer)):
+        raise MotionGenError(f"{where}: not an array of real numbers (dtype {getattr(x, 'dtype', type(x).__name__)})")
     if x.ndim != 3 or x.shape[2] != 3:
         raise MotionGenError(f"{where}: expected shape (T, {num_joints}, 3), got {tuple(x.shape)}")
     if x.shape[1] != num_joints:
         raise MotionGenError(f"{where}: has {x.shape[1]} joints, the skeleton has {num_joints}")
     if x.shape[0] == 0:
         raise MotionGenError(f"{where}: has no frames")
-    if not np.isfinite(x).all():
+    with np.errstate(over="ignore"):
+        x = x.astype(np.float32) if x.dtype != np.float32 else x
+    if not np.isfinite(x).all():  # after the cast: 1e300 in float64 is Inf in float32
         bad = int((~np.isfinite(x)).any(axis=(1, 2)).argmax())
-        raise MotionGenError(f"{where}: contains NaN or Inf (first at frame {bad})")
-    return x.astype(np.float32)
+        raise MotionGenError(f"{where}: contains NaN or Inf, or values beyond float32 (first at frame {bad})")
+    return x
 
 
 def load_npy_clip(path: str | Path, num_joints: int) -> np.ndarray:
     """Read one (T, J, 3) .npy clip, refusing pickles, truncated files and bad values."""
+    try:
+        with open(path, "rb") as fh:
+            magic = fh.read(6)
+    except FileNotFoundError:
+        raise MotionGenError(f"{path}: file not found") from None
+    except OSError as e:
+        raise MotionGenError(f"{path}: cannot read ({e.strerror or e})") from None
+    if magic != b"\x93NUMPY":
+        raise MotionGenError(f"{path}: not a .npy array file (no NumPy header; a text, BVH or other file?)")
     try:
         x = np.load(path, allow_pickle=False)
     except FileNotFoundError:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,13 +50,20 @@ def with_extension(prefix: str | Path, ext: str, replace: tuple[str, ...]) -> Pa
 def atomic_write(path: str | Path, write) -> None:
     """Call write(tmp_path) then rename onto `path`, so a kill never leaves a half file."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
+    if path.is_dir():
+        raise MotionGenError(f"{path}: is a folder; give a file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+        os.close(fd)
+    except OSError as e:
+        raise MotionGenError(f"{path}: cannot write there ({e.strerror or e})") from None
     try:
         write(tmp)
         os.chmod(tmp, 0o644)  # mkstemp makes files private; results and samples are for sharing
         os.replace(tmp, path)
+    except OSError as e:
+        raise MotionGenError(f"{path}: cannot write there ({e.strerror or e})") from None
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
@@ -103,8 +111,9 @@ def load_motions(path: str | Path, skeleton: Skeleton | None = None) -> MotionFi
             data = {k: z[k] for k in z.files}
     except FileNotFoundError:
         raise MotionGenError(f"{path}: file not found") from None
-    except (ValueError, OSError, EOFError, KeyError) as e:
-        raise MotionGenError(f"{path}: not a readable .npz motion file ({str(e).splitlines()[0][:120]})") from None
+    except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile) as e:
+        msg = str(e).splitlines()[0][:120] if str(e) else type(e).__name__
+        raise MotionGenError(f"{path}: not a readable .npz motion file ({msg})") from None
     for key in ("motion", "action", "action_names", "skeleton", "fps"):
         if key not in data:
             raise MotionGenError(
@@ -139,4 +148,10 @@ def load_motions(path: str | Path, skeleton: Skeleton | None = None) -> MotionFi
     lengths = data.get("lengths", np.full(len(motion), motion.shape[1])).astype(np.int64)
     if len(lengths) != len(motion) or (len(lengths) and (lengths.min() < 1 or lengths.max() > motion.shape[1])):
         raise MotionGenError(f"{path}: lengths must be (N,) with values in 1..{motion.shape[1]}")
-    return MotionFile(motion.astype(np.float32), action, names, skel, float(data["fps"]), lengths)
+    try:
+        fps = float(data["fps"])
+    except (TypeError, ValueError):
+        raise MotionGenError(f"{path}: fps must be a number, got {data['fps']!r}") from None
+    if not np.isfinite(fps) or fps <= 0:
+        raise MotionGenError(f"{path}: fps must be a positive number, got {fps:g}")
+    return MotionFile(motion.astype(np.float32), action, names, skel, fps, lengths)

@@ -203,6 +203,31 @@ def read_motion_file_dataset(path: str | Path) -> MotionDataset:
     return MotionDataset(clips, mf.action, mf.action_names, mf.skeleton, mf.fps, source=str(path))
 
 
+def read_npy_clip(path: str | Path) -> MotionDataset:
+    """One (T, J, 3) clip as a dataset of one: the registered skeleton with its joint count, its
+    HumanAct12 action if the file name carries one."""
+    from motiongen.skeleton import registered_skeletons
+
+    path = Path(path)
+    try:
+        shape = np.load(path, mmap_mode="r", allow_pickle=False).shape
+    except Exception:
+        shape = None
+    joints = shape[1] if shape is not None and len(shape) == 3 else None
+    skel = next((s for s in registered_skeletons() if s.num_joints == joints), None)
+    if skel is None:
+        x = load_npy_clip(path, 24)  # says what is wrong with the file, if anything
+        raise MotionGenError(
+            f"{path}: no known skeleton has {x.shape[1]} joints; put it in a motion folder with a skeleton.json"
+        )
+    clip = load_npy_clip(path, skel.num_joints)
+    m = _HUMANACT12_NAME.match(path.name)
+    names, action = ["unknown"], 0
+    if m and skel.name == "smpl24":
+        names, action = list(HUMANACT12_ACTIONS), int(m.group(1)[:2]) - 1
+    return MotionDataset([clip], np.array([action]), names, skel, skel.fps, [path.stem], str(path))
+
+
 def detect_format(path: str | Path) -> str:
     p = Path(path)
     if not p.exists():
@@ -212,7 +237,9 @@ def detect_format(path: str | Path) -> str:
             return "bvh"
         if p.suffix.lower() == ".npz":
             return "npz"
-        raise MotionGenError(f"{p}: unknown file type (expected a folder, .bvh or .npz)")
+        if p.suffix.lower() == ".npy":
+            return "npy"
+        raise MotionGenError(f"{p}: unknown file type (expected a folder, .bvh, .npz or .npy)")
     if (p / "pose_clip.csv").exists():
         return "cmu"
     if (p / "labels.csv").exists() and any(p.glob("*.npy")):
@@ -239,6 +266,8 @@ def load_dataset(path: str | Path, format: str = "auto", skip_bad: bool = False)
     fmt = detect_format(path) if format == "auto" else format
     if fmt == "npz":
         return read_motion_file_dataset(path)
+    if fmt == "npy":
+        return read_npy_clip(path)
     if fmt not in READERS:
         raise MotionGenError(f"unknown dataset format {fmt!r}: choose from auto, npz, {', '.join(READERS)}")
     return READERS[fmt](path, skip_bad=skip_bad)

@@ -96,7 +96,9 @@ def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, 
     or a published legacy evaluator file, which gets the layout's protocol preparation (`PROTOCOLS`);
     our checkpoints record their own."""
     p = Path(name_or_path)
-    if not p.exists():  # a shipped evaluator's name: the checkpoint resolver finds it
+    if not p.exists():
+        if p.suffix or len(p.parts) > 1:  # a path, not a shipped evaluator's name
+            raise MotionGenError(f"{p}: no such evaluator file or folder")
         p = resolve_checkpoint(f"evaluator_{name_or_path}")
     if p.is_dir():
         net, meta = load_checkpoint(p)

@@ -232,7 +232,26 @@ def check_file_source(ds: MotionDataset, mf: MotionFile, name: str, where: str) 
         raise MotionGenError(f"{where}: action names {mf.action_names} differ from the data's {ds.action_names}")
     src = FileSource(name, mf)
     src.check(ds.class_counts(), where)
+    check_units(ds, mf.motion, where)
     return src
+
+
+def check_units(ds: MotionDataset, motion: np.ndarray, where: str) -> None:
+    """Refuse motions whose bones are ~1000x, ~100x or ~1/1000 the real clips' (mm, cm or km for m)."""
+    parents = ds.skeleton.parents
+    child = [j for j, p in enumerate(parents) if p >= 0]
+
+    def bone(x):
+        return float(np.median(np.linalg.norm(x[..., child, :] - x[..., [parents[j] for j in child], :], axis=-1)))
+
+    real = bone(np.concatenate([c[:5] for c in ds.clips[:200]]))
+    gen = bone(motion[:200, :5])
+    ratio = gen / max(real, 1e-12)
+    if not 0.2 < ratio < 5:
+        unit = {1000: "millimetres", 100: "centimetres", 0.001: "kilometres"}
+        likely = min(unit, key=lambda u: abs(np.log10(ratio / u)))
+        raise MotionGenError(f"{where}: bones are {ratio:.3g}x the real clips' ({unit[likely]} where the data is in "
+                             f"{ds.skeleton.units}?); convert the motions to the data's units")  # fmt: skip
 
 
 def evaluate(

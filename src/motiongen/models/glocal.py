@@ -225,7 +225,7 @@ class GlocalNet(MotionGenerator):
         }
 
     def _sample(self, action, length, noise, generator, initial_pose, action_weights, temperature):
-        B, k = len(action), self.config.key_every
+        B = len(action)
         dev = next(self.parameters()).device
         N = self._num_keys(length)
         noise = noise or self.make_noise(B, length, generator)

@@ -73,8 +73,37 @@ def build_run_config(raw: dict, model_configs: dict[str, type]) -> RunConfig:
     name = model.get("name")
     if name not in model_configs:
         raise MotionGenError(f"config: model.name must be one of {sorted(model_configs)}, got {name!r}")
-    return RunConfig(
+    cfg = RunConfig(
         data=from_dict(DataConfig, raw.get("data"), "data"),
         model=from_dict(model_configs[name], model, "model"),
         train=from_dict(TrainConfig, raw.get("train"), "train"),
     )
+    check_run_config(cfg)
+    return cfg
+
+
+MAX_LENGTH = 10_000  # training window frames: beyond this a batch of 128 no longer fits a laptop's memory
+
+
+def check_run_config(cfg: RunConfig) -> None:
+    """Ranges a run needs, refused before any data is read."""
+    import math
+
+    t, d = cfg.train, cfg.data
+    for key, value, ok in [
+        ("train.steps", t.steps, t.steps >= 1),
+        ("train.batch_size", t.batch_size, t.batch_size >= 1),
+        ("train.lr", t.lr, math.isfinite(t.lr) and t.lr >= 0),
+        ("train.weight_decay", t.weight_decay, math.isfinite(t.weight_decay) and t.weight_decay >= 0),
+        ("train.grad_clip", t.grad_clip, math.isfinite(t.grad_clip) and t.grad_clip >= 0),
+        ("train.warmup_steps", t.warmup_steps, t.warmup_steps >= 0),
+        ("train.log_every", t.log_every, t.log_every >= 0),
+        ("train.ckpt_every", t.ckpt_every, t.ckpt_every >= 0),
+        ("train.eval_every", t.eval_every, t.eval_every >= 0),
+        ("train.threads", t.threads, t.threads >= 0),
+        ("train.seed", t.seed, 0 <= t.seed < 2**63),
+        ("data.length", d.length, 1 <= d.length <= MAX_LENGTH),
+        ("data.scale", d.scale, math.isfinite(d.scale) and d.scale > 0),
+    ]:
+        if not ok:
+            raise MotionGenError(f"{key}={value} is out of range")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -102,14 +103,21 @@ class Trainer:
     def fit(self) -> Trainer:
         for h in self.hooks:
             h.before_train(self)
-        while self.step < self.cfg.steps:
-            for h in self.hooks:
-                h.before_step(self, self.step)
-            logs = self.train_step(self.step)
-            self.step += 1
-            self.history.append({"step": self.step, **logs})
-            for h in self.hooks:
-                h.after_step(self, self.step, logs)
+        try:
+            while self.step < self.cfg.steps:
+                for h in self.hooks:
+                    h.before_step(self, self.step)
+                logs = self.train_step(self.step)
+                self.step += 1
+                self.history.append({"step": self.step, **logs})
+                for h in self.hooks:
+                    h.after_step(self, self.step, logs)
+        except KeyboardInterrupt:  # Ctrl-C: keep every finished step, then stop
+            if self.step > 0 and self.rank == 0:
+                out = self.save()
+                print(f"\ninterrupted at step {self.step}: checkpoint in {out}; continue with "
+                      f"`motiongen train --resume {Path(self.cfg.out_dir)}`", file=sys.stderr)  # fmt: skip
+            raise
         for h in self.hooks:
             h.after_train(self)
         return self
