@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo lint bench clean
+.PHONY: test demo lint bench clean vendor
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,6 +24,15 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/render_speed.py
 	$(PY) bench/ik_error.py
+
+# Developers only: rebuild the viewer's vendored three.js from npm (users never need this).
+vendor:
+	rm -rf .vendor && mkdir -p .vendor && cd .vendor && npm install --no-save --no-audit --no-fund three@0.187.0 esbuild@0.25 \
+		&& cp ../src/motiongen/render/vendor/three-entry.js entry.js \
+		&& npx esbuild entry.js --bundle --minify --format=iife --global-name=THREE --legal-comments=none \
+			--outfile=../src/motiongen/render/vendor/three.min.js \
+		&& cp node_modules/three/LICENSE ../src/motiongen/render/vendor/LICENSE-three.txt
+	rm -rf .vendor
 
 clean:
 	rm -rf $(VENV) demo .pytest_cache

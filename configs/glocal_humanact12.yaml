@@ -12,9 +12,9 @@ data:
 model:
   name: glocal
   key_every: 5
-  hidden: 256
+  hidden: 128
   latent: 32
-  local_hidden: 512
+  local_hidden: 256
   kl_weight: 1.0e-3
   own_prediction_ratio: 0.5
 train:
@@ -30,10 +30,10 @@ train:
 phases:
   - name: global
     model: {stage: global}
-    train: {steps: 4000, seed: 0}
+    train: {steps: 5000, seed: 0}
   - name: local
     model: {stage: local}
     train: {steps: 2000, seed: 1}
   - name: joint
     model: {stage: joint}
-    train: {steps: 2000, lr: 3.0e-4, seed: 2}
+    train: {steps: 2500, lr: 3.0e-4, seed: 2}

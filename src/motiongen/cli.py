@@ -141,6 +141,23 @@ def cmd_render(args: argparse.Namespace) -> None:
     print(f"wrote {out}")
 
 
+def cmd_view(args: argparse.Namespace) -> None:
+    import tempfile
+
+    from motiongen.render.viewer import serve, write_viewer
+
+    if len(args.files) > 2:
+        raise MotionGenError("view compares at most two files side by side")
+    out = args.out
+    if out is None:
+        out = Path(tempfile.mkdtemp(prefix="motiongen-view-")) / "index.html" if args.serve else Path(args.files[0]).stem + ".html"
+    _check_out(out, "page")
+    page = write_viewer(args.files, out)
+    print(f"wrote {page} (open it in a browser; it works offline)")
+    if args.serve:
+        serve(page, args.port)
+
+
 # ---- training ------------------------------------------------------------------------------------
 def cmd_train(args: argparse.Namespace) -> None:
     from motiongen.training.recipe import recipe_root
@@ -326,21 +343,26 @@ def cmd_compare(args: argparse.Namespace) -> None:
 
 
 # ---- generation ----------------------------------------------------------------------------------
-def _initial_pose(path: str | None, skeleton):
+def _initial_pose(path: str | None, skeleton, frames: int = 1):
+    """The first `frames` poses (K, J, 3) of a clip (.npy) or motion file (.npz, its first motion),
+    root-offset by the first frame's root; None without a path."""
     if not path:
         return None
     import numpy as np
 
     from motiongen.data import load_motions, load_npy_clip
 
+    _positive("--initial-frames", frames)
     # both loaders validate shape, joint count and finiteness
-    clip = (
-        load_motions(path, skeleton=skeleton).motion[0]
-        if path.endswith(".npz")
-        else load_npy_clip(path, skeleton.num_joints)
-    )
-    x = clip[0]
-    return (x - x[skeleton.root]).astype(np.float32)
+    if path.endswith(".npz"):
+        mf = load_motions(path, skeleton=skeleton)
+        clip = mf.motion[0, : mf.lengths[0]]
+    else:
+        clip = load_npy_clip(path, skeleton.num_joints)
+    if len(clip) < frames:
+        raise MotionGenError(f"{path}: has {len(clip)} frames, --initial-frames asks for {frames}")
+    x = clip[:frames]
+    return (x - x[:1, skeleton.root : skeleton.root + 1]).astype(np.float32)
 
 
 def cmd_sample(args: argparse.Namespace) -> None:
@@ -365,7 +387,7 @@ def cmd_sample(args: argparse.Namespace) -> None:
     labels = np.repeat(
         gen.action_indices([a.strip() for a in args.action.split(",")] if args.action != "all" else "all"), args.num
     )
-    init = _initial_pose(args.initial_pose, gen.skeleton)
+    init = _initial_pose(args.initial_pose, gen.skeleton, args.initial_frames)
     motion = gen.sample_labels(labels, args.length, args.seed, initial_pose=init, **options)
     for f in write_samples(gen, motion, labels, args.out, args.gif, args.mp4, args.png, args.bvh):
         print(f"wrote {f}")
@@ -464,6 +486,13 @@ def build_parser() -> argparse.ArgumentParser:
     rend.add_argument("--fps", type=float, default=None, help="playback rate (default: the file's)")
     rend.set_defaults(func=cmd_render)
 
+    vw = sub.add_parser("view", help="an interactive 3D viewer of motion files (.npz, .bvh) in the browser")
+    vw.add_argument("files", nargs="+", help="one motion file, or two to compare side by side (same action, same time)")
+    vw.add_argument("--out", help="the page to write (default: FIRST.html here; a temporary folder with --serve)")
+    vw.add_argument("--serve", action="store_true", help="also serve the page on 127.0.0.1 and print its address")
+    vw.add_argument("--port", type=int, default=0, help="with --serve: the port (0: any free one)")
+    vw.set_defaults(func=cmd_view)
+
     evp = sub.add_parser("evaluator", help="the protocol's action-recognition evaluator")
     evs = evp.add_subparsers(dest="evaluator_command", required=True)
     evt = evs.add_parser("train", help="train an evaluator on a dataset's real clips")
@@ -517,7 +546,8 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--mp4", help="also a grid video (.mp4)")
     sm.add_argument("--png", help="also a filmstrip (.png)")
     sm.add_argument("--bvh", help="also one BVH file per motion in this folder")
-    sm.add_argument("--initial-pose", help="start from the first pose of a clip (.npy) or motion file (.npz)")
+    sm.add_argument("--initial-pose", help="start from the first pose(s) of a clip (.npy) or motion file (.npz)")
+    sm.add_argument("--initial-frames", type=int, default=1, help="with --initial-pose: how many of its first frames")
     sm.set_defaults(func=cmd_sample)
 
     ip = sub.add_parser("interpolate", help="morph between two noise samples of a class, or across classes",

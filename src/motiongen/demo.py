@@ -11,6 +11,7 @@ import numpy as np
 
 from motiongen.api import load_pretrained, write_samples
 from motiongen.errors import MotionGenError
+from motiongen.render.viewer import write_viewer
 
 PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>motiongen demo</title>
@@ -19,6 +20,7 @@ img,video{{max-width:100%;border:1px solid #ddd}} td{{padding:2px 10px}}</style>
 <body><h1>motiongen demo</h1>
 <p>One motion per action, {n} actions, {length} frames at {fps:g} fps, sampled from the shipped
 model <code>{model}</code> (seed {seed}{options}). Blue: left side, red: right side.</p>
+<p><b><a href="viewer.html">Open the interactive 3D viewer</a></b> (orbit, scrub, step, grid, joint trails; works offline).</p>
 <h2>Animation</h2><img src="grid.gif" alt="grid animation of the sampled motions">
 <h2>Video</h2><video src="grid.mp4" controls loop muted></video>
 <h2>Filmstrip</h2><img src="filmstrip.png" alt="every 10th frame of each motion">
@@ -31,7 +33,8 @@ action, action_names, skeleton, fps)</p>
 LONG = """<h2>Long motion: {seconds:g} s per action</h2>
 <p>{frames} frames per action ({seconds:g} s at {fps:g} fps) from the shipped GlocalNet <code>{model}</code>
 (seed {seed}): key poses every few frames, then the frames between them. The animation shows every
-{every}nd frame. Files: <a href="long.npz">long.npz</a>, one BVH per action in <a href="long_bvh/">long_bvh/</a>.</p>
+{every}nd frame. Files: <a href="long.npz">long.npz</a>, one BVH per action in <a href="long_bvh/">long_bvh/</a>;
+<a href="long_viewer.html">the long motions in the 3D viewer</a>.</p>
 <img src="long.gif" alt="a long motion per action">
 """
 
@@ -54,6 +57,7 @@ def long_section(out: Path, checkpoint: str, seed: int, seconds: float, every: i
     render_file([m[::every] for m in motion], gen.skeleton, out / "long.gif", gen.fps / every, titles, cols=6)
     for i, m in zip(labels, motion):
         write_bvh(out / "long_bvh" / f"{i:03d}_{gen.action_names[i]}.bvh", m, gen.skeleton, gen.fps)
+    write_viewer([out / "long.npz"], out / "long_viewer.html")
     return LONG.format(seconds=seconds, frames=frames, fps=gen.fps, model=html.escape(checkpoint), seed=seed,
                        every=every)  # fmt: skip
 
@@ -76,6 +80,7 @@ def make_demo(
         gen, motion, labels, out / "samples.npz", gif=out / "grid.gif", mp4=out / "grid.mp4",
         png=out / "filmstrip.png", bvh_dir=out / "bvh",
     )  # fmt: skip
+    write_viewer([out / "samples.npz"], out / "viewer.html")
     bvh = [f for f in files if f.suffix == ".bvh"]
     rows = "".join(
         f'<tr><td>{i}</td><td>{html.escape(gen.action_names[a])}</td><td><a href="bvh/{f.name}">{f.name}</a></td></tr>'

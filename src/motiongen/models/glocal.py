@@ -43,9 +43,9 @@ from motiongen.skeleton import Skeleton
 class GlocalConfig:
     name: str = "glocal"
     key_every: int = 5  # k: one key pose every k frames
-    hidden: int = 256
+    hidden: int = 128
     latent: int = 32
-    local_hidden: int = 512
+    local_hidden: int = 256
     stage: Literal["global", "local", "joint"] = "joint"  # what a training phase optimises
     joint_weight: float = 1.0  # l1 (L_J)
     flow_weight: float = 1.0  # l2 (L_MF)

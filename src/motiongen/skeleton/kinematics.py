@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from typing import Sequence
 
-import roma
 import torch
 
 from motiongen.skeleton.skeleton import Skeleton
@@ -146,11 +145,15 @@ def positions_to_lie(positions: torch.Tensor, offsets: torch.Tensor, parents: Se
     """Joint positions (..., J, 3) -> Lie-algebra pose vectors (..., 3 + 3J): the root position, then
     each joint's local rotation as an axis-angle vector (IK on `offsets`)."""
     root, local = inverse_kinematics(positions, offsets, parents)
+    import roma  # imported here: it pulls in torch._dynamo (~1 s), which only the Lie variant needs
+
     return torch.cat([root, roma.rotmat_to_rotvec(local).flatten(-2)], -1)
 
 
 def lie_to_positions(pose: torch.Tensor, offsets: torch.Tensor, parents: Sequence[int]) -> torch.Tensor:
     """Lie-algebra pose vectors (..., 3 + 3J) -> joint positions (..., J, 3) by FK on `offsets`."""
+    import roma
+
     local = roma.rotvec_to_rotmat(pose[..., 3:].unflatten(-1, (len(parents), 3)))
     return forward_kinematics(pose[..., :3], local, offsets, parents)
 
