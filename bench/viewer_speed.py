@@ -10,11 +10,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(Path(__file__).parent.parent / "tests"))
 from common import write  # noqa: E402
-from test_viewer import BROWSER_ARGS, CHROMIUM  # noqa: E402
 
 from motiongen.api import load_pretrained  # noqa: E402
 from motiongen.data import save_motions  # noqa: E402
 from motiongen.render.viewer import write_viewer  # noqa: E402
+from test_viewer import BROWSER_ARGS, CHROMIUM  # noqa: E402
 
 
 def main() -> None:

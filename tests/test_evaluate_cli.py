@@ -234,3 +234,20 @@ def test_compare_refuses_rows_that_are_not_paired(tmp_path, capsys, problem, mat
     assert main(["compare", str(a), str(b), *extra]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and re.search(match, err), err
+
+
+def test_windowed_evaluation_of_long_samples(setup, generator, capsys):
+    """`evaluate --windows`: consecutive windows of long samples, a table, JSON and a PNG plot."""
+    tmp, data, ev, ds, motion = setup
+    # the legacy evaluator's clip length for smpl24 is 60: 3 windows of 60 in 180-frame samples
+    assert _run(data, ev, "--checkpoint", str(generator), "--windows", "--length", "180", "--no-mmd",
+                "--out", str(tmp / "w")) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert "| gen | 0–60 |" in out and "| gen | 120–180 |" in out and "Speed (cm/frame)" in out
+    res = json.loads((tmp / "w.json").read_text())
+    assert res["window"] == 60 and len(res["rows"]["gen"]) == 3 and len(res["real"]["replications"]["fid"]) == 2
+    assert {"fid", "accuracy", "diversity", "speed_cm", "jitter"} <= set(res["rows"]["gen"][0]["summary"])
+    assert (tmp / "w.png").stat().st_size > 10_000
+    # a samples file must be long enough
+    assert _run(data, ev, "--samples", str(tmp / "good.npz"), "--windows", "--length", "180") == 1
+    assert "at least 180 frames" in capsys.readouterr().err

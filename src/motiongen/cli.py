@@ -150,7 +150,11 @@ def cmd_view(args: argparse.Namespace) -> None:
         raise MotionGenError("view compares at most two files side by side")
     out = args.out
     if out is None:
-        out = Path(tempfile.mkdtemp(prefix="motiongen-view-")) / "index.html" if args.serve else Path(args.files[0]).stem + ".html"
+        out = (
+            Path(tempfile.mkdtemp(prefix="motiongen-view-")) / "index.html"
+            if args.serve
+            else Path(args.files[0]).stem + ".html"
+        )
     _check_out(out, "page")
     page = write_viewer(args.files, out)
     print(f"wrote {page} (open it in a browser; it works offline)")

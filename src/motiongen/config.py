@@ -93,13 +93,16 @@ def load_yaml(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict:
         d = yaml.safe_load(path.read_text())
     except FileNotFoundError:
         raise MotionGenError(f"{path}: config file not found") from None
-    except (OSError, UnicodeDecodeError) as e:
+    except (OSError, UnicodeError, ValueError) as e:
         raise MotionGenError(f"{path}: not a readable YAML text file ({e})") from None
     except yaml.YAMLError as e:
         raise MotionGenError(f"{path}: not valid YAML ({str(e).splitlines()[0]})") from None
     if not isinstance(d, dict):
         raise MotionGenError(f"{path}: a config must be a mapping with data/model/train sections")
     if "base" in d:  # a config may extend another one, relative to itself
-        base = load_yaml(path.parent / str(d.pop("base")), (*_chain, path.resolve()))
+        name = d.pop("base")
+        if not isinstance(name, str) or not name or "\0" in name or not name.isprintable():
+            raise MotionGenError(f"{path}: `base:` must name a YAML file, not {name!r}")
+        base = load_yaml(path.parent / name, (*_chain, path.resolve()))
         d = merge(base, d)
     return d

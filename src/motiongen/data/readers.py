@@ -88,7 +88,13 @@ def _read_labels(csv_path: Path, file_key: str, action_key: str) -> list[tuple[s
             reader = csv.DictReader(fh)
             if reader.fieldnames is None or file_key not in reader.fieldnames or action_key not in reader.fieldnames:
                 raise MotionGenError(f"{csv_path}: expected columns {file_key},{action_key}, got {reader.fieldnames}")
-            rows = [(r[file_key].strip(), r[action_key].strip()) for r in reader if r.get(file_key)]
+            rows = []
+            for n, r in enumerate(reader, start=2):
+                if not r.get(file_key):
+                    continue
+                if not isinstance(r.get(action_key), str) or not r[action_key].strip():
+                    raise MotionGenError(f"{csv_path}: line {n} has no {action_key}")
+                rows.append((r[file_key].strip(), r[action_key].strip()))
     except (OSError, UnicodeDecodeError, csv.Error) as e:
         raise MotionGenError(f"{csv_path}: cannot read labels ({e})") from None
     if not rows:
@@ -140,10 +146,21 @@ def _folder_skeleton(path: Path) -> tuple[Skeleton, float]:
                 return skel, skel.fps
             try:
                 d = json.loads(f.read_text())
-            except (OSError, json.JSONDecodeError) as e:
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
                 raise MotionGenError(f"{f}: not valid JSON ({e})") from None
-            skel = get_skeleton(d["name"]) if set(d) <= {"name", "fps"} and "name" in d else Skeleton.from_json(f)
-            return skel, float(d.get("fps", skel.fps))
+            if not isinstance(d, dict):
+                raise MotionGenError(f"{f}: a skeleton must be a JSON object, not {type(d).__name__}")
+            if set(d) <= {"name", "fps"} and "name" in d:
+                skel = get_skeleton(str(d["name"]))
+            else:
+                skel = Skeleton.from_json(f)
+            try:
+                fps = float(d.get("fps", skel.fps))
+            except (TypeError, ValueError):
+                fps = float("nan")
+            if not (fps > 0 and fps < 1e4):
+                raise MotionGenError(f"{f}: fps must be a positive number, not {d.get('fps')!r}")
+            return skel, fps
     raise MotionGenError(f"{path}: no skeleton.json (or skeleton.bvh) describing the joints")
 
 

@@ -65,13 +65,22 @@ def build_model_from_meta(meta: dict, where: str) -> torch.nn.Module:
         model_cfg = meta["run"]["model"]
         name = model_cfg["name"]
         data = meta["data"]
+        if not isinstance(model_cfg, dict) or not isinstance(data, dict) or not isinstance(name, str):
+            raise TypeError
     except (KeyError, TypeError):
         raise MotionGenError(f"{where}: config.json lacks run.model / data (not a motiongen checkpoint)") from None
     cls = model_class(name, f"{where}: config.json")
     modality = data.get("modality", "joints3d")  # checkpoints before modalities were recorded hold 3D joints
     if modality != getattr(cls, "modality", "joints3d"):
         raise MotionGenError(f"{where}: data modality {modality!r} does not fit model {name!r} ({cls.modality})")
-    return cls.from_config(from_dict(cls.config_class, model_cfg, "model"), data)
+    cfg = from_dict(cls.config_class, model_cfg, f"{where}: config.json: model")
+    try:
+        return cls.from_config(cfg, data)
+    except MotionGenError as e:
+        raise MotionGenError(f"{where}: {e}") from None
+    except (KeyError, TypeError, ValueError, RuntimeError, IndexError) as e:
+        what = f"missing {e}" if isinstance(e, KeyError) else str(e).splitlines()[0][:160]
+        raise MotionGenError(f"{where}: config.json does not describe a buildable model ({what})") from None
 
 
 def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, dict]:

@@ -69,6 +69,9 @@ def build_run_config(raw: dict, model_configs: dict[str, type]) -> RunConfig:
     unknown = sorted(set(raw) - {"data", "model", "train"})
     if unknown:
         raise MotionGenError(f"config: unknown section(s) {', '.join(unknown)}; known: data, model, train")
+    for section in ("data", "model", "train"):
+        if raw.get(section) is not None and not isinstance(raw[section], dict):
+            raise MotionGenError(f"config: `{section}` must be a mapping of keys, not {raw[section]!r}")
     model = dict(raw.get("model") or {})
     name = model.get("name")
     if name not in model_configs:

@@ -1,0 +1,12 @@
+"""A few hundred generated cases per reader and for the CLI's argument parsing (bench/fuzz.py runs 10,000)."""
+
+import pytest
+
+pytest.importorskip("hypothesis")
+
+from fuzz_readers import TARGETS, run  # noqa: E402
+
+
+@pytest.mark.parametrize("name", sorted(TARGETS))
+def test_reader_never_crashes_or_hangs(name):
+    assert run(name, 150 if name in ("cli", "folder", "bvh") else 300) > 0
