@@ -35,6 +35,10 @@ NAMES = {
     "a2m_ipg_humanact12": "+ initial pose generator",
     "a2m_gcn_humanact12": "+ GCN decoder",
     "a2m_ipg_gcn_humanact12": "+ both",
+    "humanact12": "Action2Motion + initial pose generator + GCN (shipped `humanact12`)",
+    "glocal_humanact12": "GlocalNet (shipped `glocal_humanact12`)",
+    "cmu": "Action2Motion + initial pose generator + GCN (shipped `cmu`)",
+    "glocal_cmu": "GlocalNet (shipped `glocal_cmu`)",
     "real_clips": "real clips as a samples file",
     "frozen_first_pose": "frozen first pose",
 }

@@ -15,7 +15,8 @@ model:
   hidden: 128
   latent: 32
   local_hidden: 256
-  kl_weight: 1.0e-3
+  kl_weight: 1.0e-2  # run 2 (docs/experiments.md); run 1 had 1e-3
+  initial_kl_weight: 1.0e-2
   own_prediction_ratio: 0.5
 train:
   batch_size: 128

@@ -15,7 +15,8 @@ model:
   hidden: 128
   latent: 32
   local_hidden: 256
-  kl_weight: 1.0e-3
+  kl_weight: 1.0e-2  # run 2 (docs/experiments.md); run 1 had 1e-3
+  initial_kl_weight: 1.0e-2
   own_prediction_ratio: 0.5
 train:
   batch_size: 128
@@ -28,12 +29,12 @@ train:
   threads: 2
   out_dir: runs/glocal_humanact12
 phases:
-  - name: global
+  - name: global  # 13.2 min here
     model: {stage: global}
     train: {steps: 5000, seed: 0}
-  - name: local
+  - name: local  # 1.3 min
     model: {stage: local}
     train: {steps: 2000, seed: 1}
-  - name: joint
+  - name: joint  # 6.9 min; the shipped weights
     model: {stage: joint}
     train: {steps: 2500, lr: 3.0e-4, seed: 2}
