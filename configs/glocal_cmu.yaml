@@ -3,7 +3,8 @@
 # (the frames between keys) alone on real keys, then both end to end. 101-frame windows, positions / 20 (PROTOCOL §1), padding
 # past a clip's end masked out of the loss. One command:
 #   motiongen train --config configs/glocal_cmu.yaml
-# Each phase's wall time here is in its comment (1 process x 2 threads).
+# Each phase's wall time here is in its comment (1 process x 2 threads). Fewer steps than
+# HumanAct12's: the session's time, not a choice made on any evaluation.
 data:
   path: ${MOTIONGEN_DATA}/cmu_a2m
   length: 101
@@ -29,12 +30,12 @@ train:
   threads: 2
   out_dir: runs/glocal_cmu
 phases:
-  - name: global
+  - name: global  # 5.9 min here
     model: {stage: global}
-    train: {steps: 3000, seed: 0}
-  - name: local
+    train: {steps: 2000, seed: 0}
+  - name: local  # 0.8 min
     model: {stage: local}
-    train: {steps: 1500, seed: 1}
-  - name: joint
+    train: {steps: 1000, seed: 1}
+  - name: joint  # 4.5 min; the shipped weights
     model: {stage: joint}
-    train: {steps: 2000, lr: 3.0e-4, seed: 2}
+    train: {steps: 1200, lr: 3.0e-4, seed: 2}

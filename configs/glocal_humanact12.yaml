@@ -29,12 +29,12 @@ train:
   threads: 2
   out_dir: runs/glocal_humanact12
 phases:
-  - name: global  # 13.2 min here
+  - name: global  # 9.9 min here
     model: {stage: global}
     train: {steps: 5000, seed: 0}
   - name: local  # 1.3 min
     model: {stage: local}
     train: {steps: 2000, seed: 1}
-  - name: joint  # 6.9 min; the shipped weights
+  - name: joint  # 6.5 min; the shipped weights
     model: {stage: joint}
     train: {steps: 2500, lr: 3.0e-4, seed: 2}
