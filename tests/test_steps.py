@@ -89,7 +89,7 @@ def test_adversarial_step_two_optimizers_and_exact_resume(tmp_path):
     resumed = _gan_trainer(tmp_path, "part2")
     resumed.model.load_state_dict(_weights(tmp_path / "part"))
     resumed.load_state_dict(torch.load(tmp_path / "part" / "checkpoint" / "trainer_state.pt", weights_only=True))
-    assert resumed.step == 4
+    assert resumed.step == 6  # the interrupt saved the step it stopped at
     resumed.fit()
     assert [h["loss"] for h in resumed.history] == pytest.approx([h["loss"] for h in full.history], abs=1e-6)
     for k, v in full.model.state_dict().items():
