@@ -256,13 +256,16 @@ def test_ctrl_c_saves_and_says_how_to_resume(tmp_path, humanact12_dir):
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     cmd = [sys.executable, "-m", "motiongen", "train", "--config", str(TINY / "a2m.yaml"), f"data.path={humanact12_dir}",
            f"train.out_dir={tmp_path}", "train.steps=100000", "train.ckpt_every=0"]  # fmt: skip
-    p = subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True)
-    log = tmp_path / "log.jsonl"
-    t0 = time.time()
-    while not (log.exists() and log.read_text().count("\n") >= 3) and time.time() - t0 < 120:
-        time.sleep(0.2)
-    p.send_signal(signal.SIGINT)
-    err = p.communicate(timeout=60)[1]
+    errfile = tmp_path / "stderr.txt"
+    with open(errfile, "w") as fh:  # a file, not a pipe: a full pipe would block the progress bar
+        p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=fh)
+        log = tmp_path / "log.jsonl"
+        t0 = time.time()
+        while not (log.exists() and log.read_text().count("\n") >= 3) and time.time() - t0 < 120:
+            time.sleep(0.2)
+        p.send_signal(signal.SIGINT)
+        p.wait(timeout=120)
+    err = errfile.read_text()
     assert p.returncode == 130 and "Traceback" not in err
     assert "--resume" in err and "interrupted at step" in err
     step = json.loads((tmp_path / "checkpoint" / "config.json").read_text())["step"]
