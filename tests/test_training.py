@@ -258,7 +258,9 @@ def test_ctrl_c_saves_and_says_how_to_resume(tmp_path, humanact12_dir):
            f"train.out_dir={tmp_path}", "train.steps=100000", "train.ckpt_every=0"]  # fmt: skip
     errfile = tmp_path / "stderr.txt"
     with open(errfile, "w") as fh:  # a file, not a pipe: a full pipe would block the progress bar
-        p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=fh)
+        # a shell that runs this suite in the background has SIGINT ignored, and children inherit that
+        restore = lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)
+        p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=fh, preexec_fn=restore)
         log = tmp_path / "log.jsonl"
         t0 = time.time()
         while not (log.exists() and log.read_text().count("\n") >= 3) and time.time() - t0 < 120:
