@@ -174,8 +174,12 @@ def sample_motions(
     if initial_pose is not None:
         initial_pose = np.asarray(initial_pose, dtype=np.float32)
         initial_pose = initial_pose[None] if initial_pose.ndim == 2 else initial_pose
+    from tqdm.auto import tqdm
+
     out = []
-    for i in range(0, len(labels), batch_size):
+    # a bar with an ETA appears only when sampling takes more than 2 s (and not when stderr is no terminal)
+    for i in tqdm(range(0, len(labels), batch_size), desc="sample", unit="batch", delay=2.0, leave=False,
+                  disable=None, dynamic_ncols=True):  # fmt: skip
         sl = slice(i, i + batch_size)
         a = torch.as_tensor(labels[sl], dtype=torch.long)
         init = None
