@@ -123,6 +123,8 @@ def test_recipe_errors(tmp_path):
         ("model: {name: a2m}\nphases: [{train: {steps: 2}}]\n", "with a `name`"),
         ("model: {name: a2m}\nphases: [{name: a}, {name: a}]\n", "repeated"),
         ("model: {name: a2m}\nphases: [{name: a, train: {stepz: 2}}]\n", "unknown key"),
+        ("?\n", "unknown section"),  # a YAML key that is null (found by bench/fuzz.py)
+        ("model: {name: a2m, ? : 1}\n", "unknown key"),
     ]:
         bad.write_text(text)
         with pytest.raises(MotionGenError, match=match):

@@ -52,7 +52,7 @@ def from_dict(cls: type, d: dict, where: str) -> Any:
         raise MotionGenError(f"{where}: expected a mapping, got {type(d).__name__}")
     fields = {f.name: f for f in dataclasses.fields(cls)}
     hints = typing.get_type_hints(cls)
-    unknown = sorted(set(d) - set(fields))
+    unknown = sorted(map(str, set(d) - set(fields)))
     if unknown:
         raise MotionGenError(f"{where}: unknown key(s) {', '.join(unknown)}; known: {', '.join(fields)}")
     return cls(**{k: _convert(v, hints[k], f"{where}.{k}") for k, v in d.items()})

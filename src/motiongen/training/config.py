@@ -66,7 +66,7 @@ class RunConfig:
 
 
 def build_run_config(raw: dict, model_configs: dict[str, type]) -> RunConfig:
-    unknown = sorted(set(raw) - {"data", "model", "train"})
+    unknown = sorted(map(str, set(raw) - {"data", "model", "train"}))
     if unknown:
         raise MotionGenError(f"config: unknown section(s) {', '.join(unknown)}; known: data, model, train")
     for section in ("data", "model", "train"):
