@@ -107,6 +107,7 @@ CASES = [
     (["data", "convert", "{tmp}/complex", "--out", "{tmp}/x.npz"], "real numbers"),
     (["data", "convert", "{tmp}/huge", "--out", "{tmp}/x.npz"], "beyond float32"),
     (["sample", "--action", "fly", "--out", "{tmp}/existing.npz"], "unknown action 'fly'"),
+    (["sample", "--initial-pose", "{tmp}/mm.npz", "--out", "{tmp}/existing.npz"], "other units"),
 ]
 
 

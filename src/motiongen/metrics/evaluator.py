@@ -9,6 +9,7 @@ from a file: our own weights are safetensors, the legacy files go through
 from __future__ import annotations
 
 import pickle
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -80,10 +81,16 @@ def load_legacy_evaluator(path: str | Path, num_joints: int, num_classes: int) -
     except FileNotFoundError:
         raise MotionGenError(f"{path}: file not found") from None
     except pickle.UnpicklingError as e:
-        msg = str(e).splitlines()[0][:160]
-        raise MotionGenError(f"{path}: refused to load: the file holds more than weights ({msg})") from None
+        # torch's own message is paragraphs long; say what it means in one sentence, naming what it found
+        found = re.search(r"(?:GLOBAL|global) ([\w.]+)", str(e))
+        what = f" ({found.group(1)})" if found else ""
+        raise MotionGenError(
+            f"{path}: refused to load: the file holds code or objects{what}, not only weights"
+        ) from None
     except Exception as e:  # torch raises many types for a corrupt file
-        raise MotionGenError(f"{path}: not a readable torch file ({type(e).__name__}: {str(e)[:120]})") from None
+        first = (str(e).splitlines() or [""])[0]
+        first = first if len(first) <= 120 else first[:117].rsplit(" ", 1)[0] + " ..."
+        raise MotionGenError(f"{path}: not a readable torch file ({type(e).__name__}: {first})") from None
     state = obj.get("model") if isinstance(obj, dict) and "model" in obj else obj
     _check_state_dict(state, num_joints, num_classes, str(path))
     net = MotionEvaluator(EvaluatorConfig(), num_joints, num_classes)
