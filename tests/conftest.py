@@ -11,6 +11,18 @@ import torch
 
 from motiongen.skeleton import get_skeleton
 from motiongen.skeleton.kinematics import skeleton_fk
+from motiongen.training.trainer import HookBase
+
+
+class KillAfter(HookBase):
+    """Simulates a run killed (Ctrl-C) after `step` steps."""
+
+    def __init__(self, step):
+        self.step = step
+
+    def after_step(self, trainer, step, logs):
+        if step == self.step:
+            raise KeyboardInterrupt
 
 
 def random_motion(skeleton_name: str, T: int, seed: int, scale: float = 0.3) -> np.ndarray:

@@ -8,6 +8,7 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
+from conftest import KillAfter
 from motiongen.api import load_pretrained
 from motiongen.checkpoint import PRETRAINED
 from motiongen.cli import main
@@ -16,7 +17,6 @@ from motiongen.models import model_configs
 from motiongen.training.config import DataConfig, TrainConfig
 from motiongen.training.recipe import load_recipe
 from motiongen.training.run import train_phases
-from motiongen.training.trainer import HookBase
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS, TINY = ROOT / "configs", ROOT / "configs" / "tiny"
@@ -74,15 +74,6 @@ def test_every_config_resolves(path):
         assert phase.config.train.steps > 0 and phase.config.model.name in model_configs()
 
 
-class _KillAfter(HookBase):
-    def __init__(self, step):
-        self.step = step
-
-    def after_step(self, trainer, step, logs):
-        if step == self.step:
-            raise KeyboardInterrupt
-
-
 def _weights(folder):
     return load_file(str(Path(folder) / "checkpoint" / "model.safetensors"))
 
@@ -98,7 +89,7 @@ def test_tiny_recipe_runs_its_phases_and_resumes_at_any_phase(tmp_path, humanact
     train_phases(phases(run), "run", until="first", quiet=True)
     assert (run / "01_first" / "checkpoint").is_dir() and not (run / "02_second").exists()
     with pytest.raises(KeyboardInterrupt):  # killed in phase 2, after its step-3 checkpoint
-        train_phases(phases(run), "run", quiet=True, extra_hooks=[_KillAfter(3)])
+        train_phases(phases(run), "run", quiet=True, extra_hooks=[KillAfter(3)])
     before = (run / "01_first" / "checkpoint" / "model.safetensors").stat().st_mtime_ns
     assert main(["train", "--resume", str(run)]) == 0  # phase 1 skipped, phase 2 resumed
     assert (run / "01_first" / "checkpoint" / "model.safetensors").stat().st_mtime_ns == before

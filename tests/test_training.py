@@ -9,13 +9,13 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
+from conftest import KillAfter
 from motiongen.api import load_pretrained
 from motiongen.checkpoint import save_checkpoint
 from motiongen.errors import MotionGenError
 from motiongen.models.registry import load_checkpoint
 from motiongen.training.config import parse_overrides
 from motiongen.training.run import resolve_config, train
-from motiongen.training.trainer import HookBase
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = ROOT / "configs" / "tiny"
@@ -132,27 +132,13 @@ def test_periodic_evaluation_logs_protocol_metrics(tmp_path, humanact12_dir):
         train(_cfg("a2m", tmp_path / "r2", humanact12_dir, "train.eval_every=3"), quiet=True)
 
 
-class _KillAfter(HookBase):
-    """Simulates a run killed after `step` steps (the checkpoint of step 3 is on disk)."""
-
-    def __init__(self, step):
-        self.step = step
-
-    def after_step(self, trainer, step, logs):
-        if step == self.step:
-            raise KeyboardInterrupt
-
-    def after_train(self, trainer):
-        pass
-
-
 def test_resume_continues_exactly(tmp_path, humanact12_dir):
     full = train(_cfg("a2m", tmp_path / "full", humanact12_dir, "train.schedule=cosine"), quiet=True)
     with pytest.raises(KeyboardInterrupt):
         train(
             _cfg("a2m", tmp_path / "part", humanact12_dir, "train.schedule=cosine"),
             quiet=True,
-            extra_hooks=[_KillAfter(5)],
+            extra_hooks=[KillAfter(5)],
         )
     cfg = resolve_config(None, [], str(tmp_path / "part"))
     assert cfg.train.steps == 6 and cfg.train.out_dir == str(tmp_path / "part")

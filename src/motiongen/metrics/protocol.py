@@ -170,6 +170,19 @@ def _set_metrics(
     return out
 
 
+def score_set(
+    motion: np.ndarray, labels: np.ndarray, real: np.ndarray, real_feats: np.ndarray, real_labels: np.ndarray,
+    evaluator: LoadedEvaluator, num_classes: int, skeleton: Skeleton, fps: float, rng: np.random.Generator,
+    with_mmd: bool,
+) -> tuple[dict[str, float], np.ndarray]:  # fmt: skip
+    """Every measure of one prepared set (N, L, J, 3) against one replication's real set, and its
+    confusion matrix: the protocol's per-row work, shared by `run_protocol` and the windowed evaluation."""
+    feats, logits = evaluator.net.embed(motion)
+    conf = core.confusion_matrix(logits, labels, num_classes)
+    m = _set_metrics(feats, conf, labels, motion, real_feats, real, real_labels, num_classes, rng, with_mmd)
+    return {**m, **physical_measures(motion, skeleton, evaluator.scale, fps)}, conf
+
+
 def run_protocol(
     clips: list[np.ndarray],
     labels: np.ndarray,
@@ -195,20 +208,16 @@ def run_protocol(
         real = prepare_batch(clips, L, rng, scale, root)
         real_feats, _ = evaluator.net.embed(real)
         gt = prepare_batch(clips, L, rng, scale, root)  # the second, independently windowed pass
-        gt_feats, gt_logits = evaluator.net.embed(gt)
-        conf = core.confusion_matrix(gt_logits, labels, num_classes)
-        metrics = _set_metrics(gt_feats, conf, labels, gt, real_feats, real, labels, num_classes, rng, with_mmd)
-        rows[0].add({**metrics, **physical_measures(gt, skeleton, scale, fps)}, conf)
+        rows[0].add(*score_set(gt, labels, real, real_feats, labels, evaluator, num_classes, skeleton, fps, rng,
+                               with_mmd))  # fmt: skip
         bar.update(1)
         for src, row in zip(sources, rows[1:]):
             motions, gen_labels = src.draw(counts, L, rng)
             gen = prepare_batch(motions, L, rng, scale, root)
             if not np.isfinite(gen).all():
                 raise MotionGenError(f"{src.name}: generated motions contain NaN or Inf")
-            feats, logits = evaluator.net.embed(gen)
-            conf = core.confusion_matrix(logits, gen_labels, num_classes)
-            metrics = _set_metrics(feats, conf, gen_labels, gen, real_feats, real, labels, num_classes, rng, with_mmd)
-            row.add({**metrics, **physical_measures(gen, skeleton, scale, fps)}, conf)
+            row.add(*score_set(gen, gen_labels, real, real_feats, labels, evaluator, num_classes, skeleton, fps, rng,
+                               with_mmd))  # fmt: skip
             bar.update(1)
     bar.close()
     return rows
@@ -238,15 +247,8 @@ def check_file_source(ds: MotionDataset, mf: MotionFile, name: str, where: str) 
 
 def check_units(ds: MotionDataset, motion: np.ndarray, where: str) -> None:
     """Refuse motions whose bones are ~1000x, ~100x or ~1/1000 the real clips' (mm, cm or km for m)."""
-    parents = ds.skeleton.parents
-    child = [j for j, p in enumerate(parents) if p >= 0]
-
-    def bone(x):
-        return float(np.median(np.linalg.norm(x[..., child, :] - x[..., [parents[j] for j in child], :], axis=-1)))
-
-    real = bone(np.concatenate([c[:5] for c in ds.clips[:200]]))
-    gen = bone(motion[:200, :5])
-    ratio = gen / max(real, 1e-12)
+    real = ds.skeleton.bone_scale(np.concatenate([c[:5] for c in ds.clips[:200]]))
+    ratio = ds.skeleton.bone_scale(motion[:200, :5]) / max(real, 1e-12)
     if not 0.2 < ratio < 5:
         unit = {1000: "millimetres", 100: "centimetres", 0.001: "kilometres"}
         likely = min(unit, key=lambda u: abs(np.log10(ratio / u)))

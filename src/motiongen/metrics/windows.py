@@ -25,8 +25,9 @@ from motiongen.data.dataset import MotionDataset
 from motiongen.data.motionfile import atomic_write, with_extension
 from motiongen.data.transforms import prepare_batch
 from motiongen.errors import MotionGenError
+from motiongen.metrics import core
 from motiongen.metrics.evaluator import LoadedEvaluator
-from motiongen.metrics.protocol import COLUMNS, RowResult, _set_metrics, physical_measures
+from motiongen.metrics.protocol import COLUMNS, RowResult, score_set
 
 Sampler = Callable[[np.ndarray, int, int], np.ndarray]  # (labels, length, seed) -> (N, length, J, 3)
 
@@ -41,14 +42,9 @@ class WindowedRows:
 
 
 def _window_metrics(seg, labels, real, real_feats, real_labels, ev, C, rng, ds, with_mmd):
-    import motiongen.metrics.core as core
-
-    feats, logits = ev.net.embed(seg)
-    conf = core.confusion_matrix(logits, labels, C)
-    m = _set_metrics(feats, conf, labels, seg, real_feats, real, real_labels, C, rng, with_mmd)
-    m.update(physical_measures(seg, ds.skeleton, ev.scale, ds.fps))
-    x = seg / ev.scale * ds.skeleton.metres_per_unit
-    m["speed_cm"] = 100 * core.joint_speed(x)
+    """The protocol's measures of one window (`score_set`), and the mean joint speed in cm/frame."""
+    m, conf = score_set(seg, labels, real, real_feats, real_labels, ev, C, ds.skeleton, ds.fps, rng, with_mmd)
+    m["speed_cm"] = 100 * core.joint_speed(seg / ev.scale * ds.skeleton.metres_per_unit)
     return m, conf
 
 

@@ -105,6 +105,12 @@ class Skeleton:
         lengths[self.root] = 0.0
         return lengths
 
+    def bone_scale(self, positions: np.ndarray) -> float:
+        """The median bone length of a motion (..., J, 3): what a check of its units compares."""
+        x = np.asarray(positions, dtype=np.float64).reshape(-1, self.num_joints, 3)
+        child = [j for j, p in enumerate(self.parents) if p >= 0]
+        return float(np.median(np.linalg.norm(x[:, child] - x[:, [self.parents[j] for j in child]], axis=-1)))
+
     # ---- serialisation -------------------------------------------------------------------------
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
