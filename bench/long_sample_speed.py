@@ -1,5 +1,5 @@
 """Sampling speed at long lengths: motions/s and frames/s for 60, 240 and 1,200 frames at batch 1
-and 256, for the shipped Action2Motion model and GlocalNet (HumanAct12), in one process each."""
+and 256, for the shipped Action2Motion model, GlocalNet and the GPDM (HumanAct12), in one process each."""
 
 import subprocess
 import sys
@@ -11,7 +11,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from common import write  # noqa: E402
 
-MODELS = ("humanact12", "glocal_humanact12")
+MODELS = ("humanact12", "glocal_humanact12", "gpdm_humanact12")
 LENGTHS = (60, 240, 1200)
 BATCHES = (1, 256)
 

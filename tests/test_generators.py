@@ -14,6 +14,7 @@ from motiongen.models import MODELS, MotionGenerator
 from motiongen.training.run import resolve_config, train
 
 TINY = Path(__file__).resolve().parent.parent / "configs" / "tiny"
+SEEN = ["warm_up", "walk", "sit"]  # the classes of the tiny data (conftest.humanact12_dir)
 GENERATORS = sorted(name for name, cls in MODELS.items() if issubclass(cls, MotionGenerator))
 
 
@@ -30,7 +31,7 @@ class GeneratorMixin:
         return load_pretrained(tmp_path)
 
     def test_shape_and_units(self, gen):
-        labels = np.array([0, 1, 1, 2])
+        labels = np.array([0, 1, 1, 6])  # classes the tiny data has (warm_up, walk, sit)
         x = gen.sample_labels(labels, 7, seed=0)
         assert x.shape == (4, 7, gen.skeleton.num_joints, 3) and x.dtype == np.float32 and np.isfinite(x).all()
         raw = gen.model.sample(torch.as_tensor(labels), 7, torch.Generator().manual_seed(0))
@@ -49,13 +50,13 @@ class GeneratorMixin:
 
         save_checkpoint(tmp_path / "copy", gen.model, gen.meta)
         again = load_pretrained(tmp_path / "copy")
-        assert np.array_equal(gen.sample("all", length=5, seed=1), again.sample("all", length=5, seed=1))
+        assert np.array_equal(gen.sample(SEEN, length=5, seed=1), again.sample(SEEN, length=5, seed=1))
 
     def test_initial_pose_respected(self, gen):
         J = gen.skeleton.num_joints
         poses = np.random.default_rng(0).normal(size=(3, J, 3)).astype(np.float32)
         for init in (poses[0], poses):  # one pose, or the first K frames
-            x = gen.sample_labels(np.array([0, 2]), 6, 0, initial_pose=init)
+            x = gen.sample_labels(np.array([0, 6]), 6, 0, initial_pose=init)
             k = 1 if init.ndim == 2 else len(init)
             assert np.allclose(x[:, :k], np.broadcast_to(init.reshape(k, J, 3), (2, k, J, 3)), atol=1e-5)
 

@@ -28,7 +28,7 @@ def _recorded_runs(shipped: str) -> list[tuple[int, dict]]:
     meta = json.loads((PRETRAINED / shipped / "config.json").read_text())
     runs = []
     while meta:
-        runs.append((meta["step"], meta["run"]))
+        runs.append((None if meta.get("fitted") else meta["step"], meta["run"]))  # a fitted model takes no steps
         meta = meta.get("parent")
     return runs[::-1]
 
@@ -41,6 +41,8 @@ SHIPPED = {
     "evaluator_cmu": "evaluator_cmu",
     "glocal_humanact12": "glocal_humanact12",
     "glocal_cmu": "glocal_cmu",
+    "gpdm_humanact12": "gpdm_humanact12",
+    "gpdm_cmu": "gpdm_cmu",
 }
 
 
@@ -50,7 +52,7 @@ def test_recipe_resolves_to_the_configs_the_shipped_weights_record(recipe, shipp
     assert len(phases) == len(runs)
     for i, (phase, (steps, run)) in enumerate(zip(phases, runs)):
         got = json.loads(json.dumps(phase.config.to_dict()))
-        assert phase.config.train.steps == steps
+        assert steps is None or phase.config.train.steps == steps
         classes = {"data": DataConfig, "model": model_configs()[run["model"]["name"]], "train": TrainConfig}
         for section, cls in classes.items():
             # a key an older run did not record had the default it has now

@@ -162,6 +162,21 @@ def cmd_view(args: argparse.Namespace) -> None:
         serve(page, args.port)
 
 
+def cmd_gpdm_plot(args: argparse.Namespace) -> None:
+    from motiongen.models.gpdm import GPDM
+    from motiongen.models.registry import load_checkpoint
+    from motiongen.render.latents import plot_latent_trajectories
+
+    _check_out(args.out, "plot")
+    model, meta = load_checkpoint(args.checkpoint)
+    if not isinstance(model, GPDM):
+        raise MotionGenError(f"{args.checkpoint}: a {meta['run']['model']['name']!r} model, not a gpdm")
+    names = meta["data"]["action_names"]
+    paths = {names[c]: model.latent_trajectories(c) for c in range(len(names)) if model.classes[c].fitted}
+    out = plot_latent_trajectories(paths, args.out, f"GPDM latent trajectories: {args.checkpoint}")
+    print(f"wrote {out}")
+
+
 # ---- training ------------------------------------------------------------------------------------
 def cmd_train(args: argparse.Namespace) -> None:
     from motiongen.training.recipe import recipe_root
@@ -502,6 +517,14 @@ def build_parser() -> argparse.ArgumentParser:
     vw.add_argument("--serve", action="store_true", help="also serve the page on 127.0.0.1 and print its address")
     vw.add_argument("--port", type=int, default=0, help="with --serve: the port (0: any free one)")
     vw.set_defaults(func=cmd_view)
+
+    gp = sub.add_parser("gpdm", help="Gaussian Process Dynamical Model tools").add_subparsers(
+        dest="gpdm_command", required=True
+    )
+    gpp = gp.add_parser("plot", help="a GPDM's fitted latent trajectories, one 3-D panel per class (PNG)")
+    gpp.add_argument("checkpoint", help="a gpdm checkpoint folder or shipped name (gpdm_humanact12, gpdm_cmu)")
+    gpp.add_argument("--out", default="gpdm_latents.png", help="the PNG to write")
+    gpp.set_defaults(func=cmd_gpdm_plot)
 
     evp = sub.add_parser("evaluator", help="the protocol's action-recognition evaluator")
     evs = evp.add_subparsers(dest="evaluator_command", required=True)

@@ -220,14 +220,7 @@ class ActionToMotion(MotionGenerator):
             mu_p, logvar_p, _ = self.prior(torch.cat([prev, c], -1))
             pred, _ = self.decoder(torch.cat([prev, c, z], -1))
         else:
-            prev, hp, hd, preds, mus, logvars = prev0[:, None], None, None, [], [], []
-            for t in range(T):
-                m, lv, hp = self.prior(torch.cat([prev, c[:, t : t + 1]], -1), hp)
-                prev, hd = self.decoder(torch.cat([prev, c[:, t : t + 1], z[:, t : t + 1]], -1), hd)
-                preds.append(prev)
-                mus.append(m)
-                logvars.append(lv)
-            pred, mu_p, logvar_p = torch.cat(preds, 1), torch.cat(mus, 1), torch.cat(logvars, 1)
+            pred, mu_p, logvar_p = self._rollout(prev0, c, z=z)
         kl = gaussian_kl(mu, logvar, mu_p, logvar_p).mean()  # per frame, summed over z, mean over B, T
         terms["recon"] = self._recon(pred, x)
         if cfg.velocity_weight:  # motion flow: frame-to-frame differences of the pose vectors
@@ -249,7 +242,9 @@ class ActionToMotion(MotionGenerator):
         """Frame by frame from the prior. `temperature` scales the standard deviation of every latent
         draw (1.0 samples the learned prior as published; below 1 trades diversity for typical
         motion). Given initial poses (B, K, J, 3) replace the first K decoded frames, and each is
-        the previous pose of the next frame, as a real clip's frames are in training."""
+        the previous pose of the next frame, as a real clip's frames are in training.
+
+        See `_rollout` for how a frame is computed."""
         B = len(action)
         dev = next(self.parameters()).device
         noise = noise or self.make_noise(B, length, generator)
@@ -257,15 +252,54 @@ class ActionToMotion(MotionGenerator):
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, frames), not {(B, length)}")
         eps, eps0 = temperature * noise["eps"].to(dev), temperature * noise["eps0"].to(dev)
         a = action_weights.to(dev).float() if action_weights is not None else self._one_hot(action.to(dev))
-        c = self._conditions(a, length)
         given = None if initial_pose is None else self.encode(initial_pose.to(dev).float())  # (B, K, D)
         prev, _ = self._initial_prev(a, None, eps0)
-        prev, hp, hd, frames = prev[:, None], None, None, []
-        for t in range(length):
-            mu_p, logvar_p, hp = self.prior(torch.cat([prev, c[:, t : t + 1]], -1), hp)
-            z = mu_p + eps[:, t : t + 1] * (0.5 * logvar_p).exp()
-            prev, hd = self.decoder(torch.cat([prev, c[:, t : t + 1], z], -1), hd)
+        return self.decode(self._rollout(prev, self._conditions(a, length), eps=eps, given=given)[0])
+
+    def _rollout(self, prev: torch.Tensor, c: torch.Tensor, z: torch.Tensor | None = None,
+                 eps: torch.Tensor | None = None, given: torch.Tensor | None = None):  # fmt: skip
+        """The prior and decoder frame by frame, each frame's pose fed to the next: from the first
+        previous pose (B, D) and the conditions (B, T, C) -> poses (B, T, D) and the prior's mu and
+        logvar (B, T, Z). The latent is `z` (B, T, Z) where given (training: the posterior's), else
+        mu + eps * std (sampling); `given` (B, K, D) replaces the first K poses.
+
+        The same computation as calling the prior and decoder modules once per frame, regrouped for
+        speed (`bench/speed_vs_original.py`): the conditions' share of both embeddings is computed
+        for all frames at once, both embeddings of the previous pose are one matrix product, and
+        the GRU layers are `torch.gru_cell` calls, so a frame is about a dozen operations (plus
+        the GCN head's)."""
+        B, T, _ = c.shape
+        D, H, Z = self.pose_dim, self.config.hidden, self.config.latent
+        pe, de = self.prior.embed, self.decoder.embed  # inputs [prev, c] and [prev, c, z]
+        w_prev = torch.cat([pe.weight[:, :D], de.weight[:, :D]]).T  # (D, 2H)
+        w_z = de.weight[:, D + self.cond_dim :].T  # (Z, H)
+        cond = torch.cat([c @ pe.weight[:, D:].T + pe.bias, c @ de.weight[:, D : D + self.cond_dim].T + de.bias], -1)
+        w_mulv = torch.cat([self.prior.mu.weight, self.prior.logvar.weight]).T  # (H, 2Z)
+        b_mulv = torch.cat([self.prior.mu.bias, self.prior.logvar.bias])
+        prior_cells, decoder_cells = _gru_cells(self.prior.gru), _gru_cells(self.decoder.gru)
+        hp = [prev.new_zeros(B, H) for _ in prior_cells]
+        hd = [prev.new_zeros(B, H) for _ in decoder_cells]
+        poses, mus, logvars = [], [], []
+        for t in range(T):
+            e = torch.addmm(cond[:, t], prev, w_prev)
+            x = e[:, :H]
+            for i, cell in enumerate(prior_cells):
+                x = hp[i] = torch.gru_cell(x, hp[i], *cell)
+            mu, logvar = torch.addmm(b_mulv, x, w_mulv).split(Z, 1)
+            zt = z[:, t] if z is not None else torch.addcmul(mu, eps[:, t], (0.5 * logvar).exp())
+            x = torch.addmm(e[:, H:], zt, w_z)
+            for i, cell in enumerate(decoder_cells):
+                x = hd[i] = torch.gru_cell(x, hd[i], *cell)
+            prev = self.decoder.out(x)
             if given is not None and t < given.shape[1]:
-                prev = given[:, t : t + 1]
-            frames.append(prev)
-        return self.decode(torch.cat(frames, 1))
+                prev = given[:, t]
+            poses.append(prev)
+            mus.append(mu)
+            logvars.append(logvar)
+        return torch.stack(poses, 1), torch.stack(mus, 1), torch.stack(logvars, 1)
+
+
+def _gru_cells(gru: nn.GRU) -> list[tuple[torch.Tensor, ...]]:
+    """An nn.GRU's layers as `torch.gru_cell` arguments (w_ih, w_hh, b_ih, b_hh)."""
+    return [tuple(getattr(gru, f"{n}_l{i}") for n in ("weight_ih", "weight_hh", "bias_ih", "bias_hh"))
+            for i in range(gru.num_layers)]  # fmt: skip
