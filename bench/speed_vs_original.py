@@ -22,14 +22,16 @@ sys.path.insert(0, str(Path(__file__).parent))
 from common import write  # noqa: E402
 from original_a2m import OriginalA2M  # noqa: E402
 
+from motiongen.checkpoint import read_meta  # noqa: E402
+from motiongen.config import from_dict  # noqa: E402
 from motiongen.models.a2m import A2MConfig, ActionToMotion  # noqa: E402
 from motiongen.skeleton import get_skeleton  # noqa: E402
 from motiongen.training.config import TrainConfig  # noqa: E402
 from motiongen.training.steps import SupervisedStep  # noqa: E402
 
 T, CLASSES = 60, 12
-SHIPPED = A2MConfig(initial_pose_generator=True, decoder="gcn")  # the shipped model's architecture
-PLAIN = A2MConfig()
+SHIPPED = from_dict(A2MConfig, read_meta("humanact12")["run"]["model"], "humanact12")  # its architecture
+PLAIN = A2MConfig()  # Action2Motion as published
 
 
 def ours(cfg: A2MConfig) -> ActionToMotion:

@@ -11,25 +11,26 @@ from common import data_root, peak_rss_mb, write  # noqa: E402
 
 from motiongen.data import load_dataset  # noqa: E402
 from motiongen.models import build_model  # noqa: E402
-from motiongen.training.run import data_facts, resolve_config  # noqa: E402
+from motiongen.models.a2m import A2MConfig  # noqa: E402
+from motiongen.training.config import DataConfig, RunConfig, TrainConfig  # noqa: E402
+from motiongen.training.run import data_facts  # noqa: E402
 from motiongen.training.trainer import Trainer  # noqa: E402
 
-CONFIGS = Path(__file__).resolve().parent.parent / "configs"
-# (row name, config, overrides)
+# (row name, the model's options): the published model, each extension option, both, and Lie
 RUNS = [
-    ("a2m_humanact12", "a2m_humanact12", []),
-    ("a2m_ipg_humanact12", "a2m_ipg_humanact12", []),
-    ("a2m_gcn_humanact12", "a2m_gcn_humanact12", []),
-    ("a2m_ipg_gcn_humanact12", "a2m_ipg_gcn_humanact12", []),
-    ("a2m_ipg_gcn_lie_humanact12", "a2m_ipg_gcn_humanact12", ["model.representation=lie"]),
+    ("a2m_humanact12", {}),
+    ("a2m_ipg_humanact12", {"initial_pose_generator": True}),
+    ("a2m_gcn_humanact12", {"decoder": "gcn"}),
+    ("a2m_ipg_gcn_humanact12", {"initial_pose_generator": True, "decoder": "gcn"}),
+    ("a2m_ipg_gcn_lie_humanact12", {"initial_pose_generator": True, "decoder": "gcn", "representation": "lie"}),
 ]
 
 
 def main(steps: int = 60) -> None:
     ds = load_dataset(data_root() / "humanact12")
     out = {"batch_size": 128, "length": 60, "steps_timed": steps, "threads": torch.get_num_threads()}
-    for name, config, overrides in RUNS:
-        cfg = resolve_config(str(CONFIGS / f"{config}.yaml"), ["train.threads=0", *overrides], None)
+    for name, options in RUNS:
+        cfg = RunConfig(DataConfig(length=60), A2MConfig(**options), TrainConfig(batch_size=128, lr=2e-4))
         model = build_model(cfg.model, data_facts(ds, cfg))
         trainer = Trainer(model, cfg.train, ds.batcher(60, 1.0, False, 0, "cpu"), {})
         trainer.train_step(0)  # warm-up

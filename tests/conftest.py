@@ -41,6 +41,12 @@ def random_motion(skeleton_name: str, T: int, seed: int, scale: float = 0.3) -> 
     return skeleton_fk(sk, trans, rot).numpy().astype(np.float32)
 
 
+@pytest.fixture(autouse=True)
+def _private_cache(tmp_path_factory, monkeypatch):
+    """Tests never read or fill the user's cache (metrics/cache.py): each gets an empty one."""
+    monkeypatch.setenv("MOTIONGEN_CACHE", str(tmp_path_factory.mktemp("cache")))
+
+
 @pytest.fixture
 def humanact12_dir(tmp_path: Path) -> Path:
     """A HumanAct12-style folder: 3 classes x 3 clips."""

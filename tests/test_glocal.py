@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from motiongen.api import load_pretrained
+from motiongen.errors import MotionGenError
 from motiongen.models.glocal import GlocalConfig, GlocalNet
 from motiongen.skeleton import get_skeleton
 from motiongen.training.recipe import load_recipe
@@ -58,6 +59,20 @@ def test_any_length_and_keys_are_hit_exactly(length):
     if length >= 4:  # LocGen's frames end where the next segment starts: continuous at every key
         step = (x[:, 1:] - x[:, :-1]).norm(dim=-1).mean(-1)  # (B, T-1)
         assert step.max() < 10 * step.median() + 1e-6
+
+
+def test_context_keys_bounds_the_state_age():
+    """With context_keys C the state is recomputed from the last C keys every C keys: up to key 2C
+    the sampler is the unrefreshed one (the first refresh replays the whole history), later keys
+    differ; a negative C is refused."""
+    m = _model(k=1).eval()  # a key every frame: frames are keys
+    noise = m.make_noise(2, 40, torch.Generator().manual_seed(0))
+    a = torch.tensor([0, 2])
+    plain = m.sample(a, 40, noise=noise)
+    ctx = m.sample(a, 40, noise=noise, context_keys=4)
+    assert torch.allclose(plain[:, :9], ctx[:, :9], atol=1e-5) and not torch.allclose(plain, ctx, atol=1e-3)
+    with pytest.raises(MotionGenError, match="context_keys must be"):
+        m.sample(a, 5, noise=m.make_noise(2, 5), context_keys=-1)
 
 
 def test_sampling_cost_is_linear_in_length():

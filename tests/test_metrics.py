@@ -156,6 +156,34 @@ def test_protocol_runs_and_ranks_real_above_frozen():
     assert rows2[1].values["fid"] == rows[1].values["fid"]  # same seed, same numbers
 
 
+def test_cached_real_side_gives_the_same_numbers(tmp_path, monkeypatch):
+    """A second run reads each replication's real side from the cache and matches a run without
+    it in every value; a corrupt entry is recomputed; a changed evaluator misses the cache."""
+    monkeypatch.setenv("MOTIONGEN_CACHE", str(tmp_path))
+    sk = get_skeleton("cmu20")
+    torch.manual_seed(0)
+    ev = LoadedEvaluator(MotionEvaluator(EvaluatorConfig(), 20, 2), 16, 1.0, "random")
+    clips = [random_motion("cmu20", 24, i, scale=0.2 + 0.3 * (i % 2)) for i in range(16)]
+    labels = np.array([i % 2 for i in range(16)])
+    gen = FileSource("g", MotionFile(np.stack(clips)[:, ::-1].copy(), labels, ["a", "b"], sk, 12, np.full(16, 24)))
+
+    def run(**kw):
+        rows = run_protocol(clips, labels, 2, sk, 12, ev, [gen], reps=3, seed=0, progress=False, **kw)
+        return [(r.values, r.confusion.tolist()) for r in rows]
+
+    fresh = run(use_cache=False)
+    assert not (tmp_path / "protocol").exists()
+    assert run() == fresh  # fills the cache
+    entries = sorted((tmp_path / "protocol").rglob("rep*.npz"))
+    assert len(entries) == 3
+    assert run() == fresh  # reads it
+    entries[1].write_bytes(b"not an npz")
+    assert run() == fresh  # recomputed, and written again
+    with torch.no_grad():
+        next(ev.net.parameters()).add_(0.1)
+    assert run() != fresh and len(list((tmp_path / "protocol").iterdir())) == 2  # another evaluator, another key
+
+
 def test_with_extension_keeps_dots_in_prefixes():
     from motiongen.data.motionfile import with_extension
 

@@ -195,21 +195,38 @@ def run_protocol(
     seed: int = 0,
     with_mmd: bool = True,
     progress: bool = True,
+    use_cache: bool = True,
 ) -> list[RowResult]:
-    """All rows (Real data first, then each source) over `reps` replications seeded seed..seed+reps-1."""
+    """All rows (Real data first, then each source) over `reps` replications seeded seed..seed+reps-1.
+    The real side of each replication comes from the disk cache when an earlier run computed it
+    (`metrics/cache.py`; same numbers)."""
     from tqdm.auto import tqdm
+
+    from motiongen.metrics.cache import RealSideCache, cache_root, real_side_key
 
     counts = np.bincount(labels, minlength=num_classes)
     L, scale, root = evaluator.length, evaluator.scale, skeleton.root
     rows = [RowResult("Real data")] + [RowResult(s.name) for s in sources]
+    cache = None
+    if use_cache and cache_root() is not None:  # the real side of each replication, from an earlier run
+        cache = RealSideCache(real_side_key(clips, labels, evaluator, skeleton, fps, seed, with_mmd))
     bar = tqdm(total=reps * (1 + len(sources)), desc="evaluate", disable=not progress, dynamic_ncols=True)
     for r in range(reps):
         rng = np.random.default_rng(seed + r)
         real = prepare_batch(clips, L, rng, scale, root)
-        real_feats, _ = evaluator.net.embed(real)
-        gt = prepare_batch(clips, L, rng, scale, root)  # the second, independently windowed pass
-        rows[0].add(*score_set(gt, labels, real, real_feats, labels, evaluator, num_classes, skeleton, fps, rng,
-                               with_mmd))  # fmt: skip
+        hit = cache.get(r) if cache is not None else None
+        if hit is not None:  # the same features, row and random state as computing them again
+            real_feats = hit["real_feats"]
+            rows[0].add(hit["metrics"], hit["confusion"])
+            rng.bit_generator.state = hit["rng_state"]
+        else:
+            real_feats, _ = evaluator.net.embed(real)
+            gt = prepare_batch(clips, L, rng, scale, root)  # the second, independently windowed pass
+            metrics, conf = score_set(gt, labels, real, real_feats, labels, evaluator, num_classes, skeleton, fps,
+                                      rng, with_mmd)  # fmt: skip
+            rows[0].add(metrics, conf)
+            if cache is not None:
+                cache.put(r, real_feats, metrics, conf, rng)
         bar.update(1)
         for src, row in zip(sources, rows[1:]):
             motions, gen_labels = src.draw(counts, L, rng)

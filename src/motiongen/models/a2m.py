@@ -97,7 +97,9 @@ class GCNHead(nn.Module):
         x = self.embed(h).unflatten(-1, (self.J, self.F))  # (..., J, F)
         for conv in self.convs:
             x = torch.nn.functional.leaky_relu(conv(x), 0.2) + x
-        out = (torch.einsum("...jf,jfc->...jc", x, self.head_weight) + self.head_bias).flatten(-2)
+        lead = x.shape[:-2]  # the per-joint heads as one batched product over joints
+        x = torch.bmm(x.reshape(-1, self.J, self.F).transpose(0, 1), self.head_weight).transpose(0, 1)
+        out = (x + self.head_bias).reshape(*lead, self.J * 3)
         return out if self.root is None else torch.cat([self.root(h), out], -1)
 
 

@@ -63,6 +63,7 @@ class MotionGenerator(nn.Module):
         raise MotionGenError(f"model {self.model_name!r} does not take fixed noise (no interpolation)")
 
     supports_action_weights: ClassVar[bool] = False  # blends of classes (B, C) in place of actions
+    sampling_needs_autograd: ClassVar[bool] = False  # e.g. an optimiser inside sampling (gpdm): no inference mode
 
     # ---- the interface ------------------------------------------------------------------------
     @classmethod
@@ -143,8 +144,10 @@ class MotionGenerator(nn.Module):
         if generator is None and seed is not None:
             generator = torch.Generator().manual_seed(int(seed))
         self.eval()
-        with torch.no_grad():
-            return self._sample(action, int(length), noise, generator, initial_pose, action_weights, **options)
+        # inference mode (no autograd bookkeeping at all) is a third faster than no_grad at batch 1
+        with torch.no_grad() if self.sampling_needs_autograd else torch.inference_mode():
+            out = self._sample(action, int(length), noise, generator, initial_pose, action_weights, **options)
+        return out.clone() if out.is_inference() else out  # a normal tensor, usable in autograd later
 
 
 def check_seed(seed: int) -> int:

@@ -53,6 +53,7 @@ class GlocalConfig:
     initial_kl_weight: float = 1e-3
     own_prediction_ratio: float = 0.5  # share of iterations that feed GloGen its own keys
     temperature: float = 1.0  # default sampling temperature; training ignores it
+    context_keys: int = 0  # sampling: every C keys, GloGen's states are recomputed over the last C keys (0: never)
 
 
 def _norm(x: torch.Tensor) -> torch.Tensor:
@@ -72,7 +73,12 @@ TEMPERATURE_HELP = "scale of GloGen's latent noise std (1: the learned prior; <1
 class GlocalNet(MotionGenerator):
     config_class = GlocalConfig
     train_step = "supervised"
-    sample_options = (SampleOption("temperature", float, TEMPERATURE_HELP, check_temperature),)
+    sample_options = (
+        SampleOption("temperature", float, TEMPERATURE_HELP, check_temperature),
+        SampleOption("context_keys", int, "every C keys GloGen's recurrent state is recomputed from zero over the "
+                     "last C keys, so it is never older than 2C keys (0: never; training windows have 16)",
+                     lambda v, n: _check_context(v, n)),
+    )  # fmt: skip
 
     @classmethod
     def from_config(cls, cfg: GlocalConfig, facts: dict) -> GlocalNet:
@@ -224,7 +230,16 @@ class GlocalNet(MotionGenerator):
             "eps0": torch.randn(batch, Z, generator=generator),
         }
 
-    def _sample(self, action, length, noise, generator, initial_pose, action_weights, temperature):
+    def _refreshed_states(self, prevs: list[torch.Tensor], zs: list[torch.Tensor], a: torch.Tensor):
+        """GloGen's prior and decoder states after running from zero over the given keys' inputs
+        (previous keys (B, D) and latents (B, Z)), in one call per network."""
+        prev, z = torch.stack(prevs, 1), torch.stack(zs, 1)
+        c = a[:, None].expand(-1, prev.shape[1], -1)
+        _, _, hp = self.prior(torch.cat([prev, c], -1))
+        _, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, c], -1)))
+        return hp, hd
+
+    def _sample(self, action, length, noise, generator, initial_pose, action_weights, temperature, context_keys):
         B = len(action)
         dev = next(self.parameters()).device
         N = self._num_keys(length)
@@ -242,9 +257,14 @@ class GlocalNet(MotionGenerator):
         else:
             P0, root0 = self.init_decoder(torch.cat([eps0, a], -1)), torch.zeros(B, 3, device=dev)
         prev = torch.cat([P0, torch.zeros(B, 3, device=dev)], -1)
-        keys, hp, hd = [prev], None, None
+        keys, hp, hd, prevs, zs = [prev], None, None, [], []
         for j in range(1, N):
-            _, key, hp, hd = self._step(prev, a, hp, hd, eps[:, j])
+            if context_keys and j > context_keys and (j - 1) % context_keys == 0:
+                hp, hd = self._refreshed_states(prevs[-context_keys:], zs[-context_keys:], a)
+            (mu_p, lv_p), key, hp, hd = self._step(prev, a, hp, hd, eps[:, j])
+            if context_keys:
+                prevs.append(prev)
+                zs.append(mu_p + eps[:, j] * (0.5 * lv_p).exp())
             if j < given_keys:
                 key = gy[:, j]
             keys.append(key)
@@ -255,3 +275,8 @@ class GlocalNet(MotionGenerator):
         if initial_pose is not None:
             x[:, : initial_pose.shape[1]] = initial_pose.to(dev).float()
         return x
+
+
+def _check_context(value: int, name: str) -> None:
+    if value < 0:
+        raise MotionGenError(f"{name} must be a whole number of keys >= 0, not {value}")

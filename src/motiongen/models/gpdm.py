@@ -373,6 +373,7 @@ class GPDM(MotionGenerator):
 
     config_class = GPDMConfig
     train_step = None  # fitted by fit(dataset) (Algorithm 1), not trained by steps
+    sampling_needs_autograd = True  # L-BFGS for a given pose's latent, HMC's gradients
     sample_options = (
         SampleOption("noise_scale", float, "latent noise, times the dynamics GP's predictive std",
                      lambda v, n: _check_nonnegative(v, n)),
