@@ -31,13 +31,11 @@ def cache_root() -> Path | None:
 
 
 def real_side_key(clips, labels, evaluator, skeleton, fps: float, seed: int, with_mmd: bool) -> str:
-    from motiongen.metrics import core, protocol
-
     h = hashlib.blake2b(digest_size=16)
     h.update(json.dumps([VERSION, evaluator.length, evaluator.scale, skeleton.to_dict(), float(fps), int(seed),
                          bool(with_mmd)], sort_keys=True, default=str).encode())  # fmt: skip
-    for module in (core, protocol):
-        h.update(Path(module.__file__).read_bytes())
+    for name in ("core.py", "protocol.py"):  # the metric code itself (read, not imported: no cycle)
+        h.update((Path(__file__).parent / name).read_bytes())
     h.update(np.ascontiguousarray(labels, dtype=np.int64).tobytes())
     for c in clips:
         h.update(np.asarray(c.shape, dtype=np.int64).tobytes())
