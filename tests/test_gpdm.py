@@ -152,6 +152,19 @@ def test_unfitted_class_refused(tmp_path, humanact12_dir):
     assert x.shape == (3, 40, 24, 3) and np.isfinite(x).all()
 
 
+def test_evaluate_with_a_text_option(tmp_path, humanact12_dir, capsys):
+    """`evaluate --sampler hmc` (a string-valued option) names its row after it."""
+    from motiongen.cli import main
+    from motiongen.training.run import resolve_config, train
+
+    cfg = resolve_config("configs/tiny/gpdm.yaml", [f"data.path={humanact12_dir}", f"train.out_dir={tmp_path}"], None)
+    train(cfg, quiet=True)
+    argv = ["evaluate", "--data", str(humanact12_dir), "--checkpoint", str(tmp_path), "--reps", "1", "--no-mmd",
+            "--quiet", "--sampler", "hmc"]  # fmt: skip
+    assert main(argv) == 0
+    assert "(sampler hmc)" in capsys.readouterr().out
+
+
 def test_plot_cli(tmp_path, humanact12_dir):
     from motiongen.cli import main
     from motiongen.training.run import resolve_config, train

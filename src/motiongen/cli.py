@@ -49,6 +49,11 @@ def _check_out(path: str | Path, what: str = "output") -> Path:
     return p
 
 
+def _fmt(value) -> str:
+    """A sampling option's value for a row name: numbers as %g, anything else as written."""
+    return f"{value:g}" if isinstance(value, (int, float)) else str(value)
+
+
 def _positive(name: str, value, minimum=1) -> None:
     if value is not None and not value >= minimum:
         raise MotionGenError(f"{name} must be at least {minimum}, not {value}")
@@ -266,7 +271,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         # a row is named by the options at which it samples, where they differ from the config's defaults
         plain = type(gen.model.config)()
         changed = {k: v for k, v in opts.items() if v != getattr(plain, k)}
-        row = name + (" (" + ", ".join(f"{k} {v:g}" for k, v in changed.items()) + ")" if changed else "")
+        row = name + (" (" + ", ".join(f"{k} {_fmt(v)}" for k, v in changed.items()) + ")" if changed else "")
         row_options[row] = opts
         sources.append(ModelSource(row, draw))
     if args.windows is not None:
