@@ -5,7 +5,7 @@ evaluator and settings skips that work and gives the same numbers, bit for bit.
 
 The key hashes everything the cached values depend on: the clips and labels, the evaluator's
 weights, the preparation (length, scale, root, fps, skeleton), the seed, MMD on or off, and the
-source text of the metric code itself, so editing a metric invalidates every entry. Entries live
+source text of the code that computes them (`SOURCES`), so editing a metric invalidates every entry. Entries live
 under `$MOTIONGEN_CACHE` (default `~/.cache/motiongen`), one folder per key; `MOTIONGEN_CACHE=off`
 disables the cache. A corrupt or unreadable entry is recomputed, never trusted.
 """
@@ -21,6 +21,10 @@ from pathlib import Path
 import numpy as np
 
 VERSION = 1
+# what the cached values are computed by: the metrics, the protocol, the clip preparation, the
+# evaluator network and the skeleton's frames (physical measures)
+SOURCES = ("metrics/core.py", "metrics/protocol.py", "data/transforms.py", "models/evaluator.py",
+           "skeleton/skeleton.py")  # fmt: skip
 
 
 def cache_root() -> Path | None:
@@ -34,8 +38,9 @@ def real_side_key(clips, labels, evaluator, skeleton, fps: float, seed: int, wit
     h = hashlib.blake2b(digest_size=16)
     h.update(json.dumps([VERSION, evaluator.length, evaluator.scale, skeleton.to_dict(), float(fps), int(seed),
                          bool(with_mmd)], sort_keys=True, default=str).encode())  # fmt: skip
-    for name in ("core.py", "protocol.py"):  # the metric code itself (read, not imported: no cycle)
-        h.update((Path(__file__).parent / name).read_bytes())
+    package = Path(__file__).resolve().parent.parent
+    for name in SOURCES:  # the code the cached values come from (read, not imported: no cycle)
+        h.update((package / name).read_bytes())
     h.update(np.ascontiguousarray(labels, dtype=np.int64).tobytes())
     for c in clips:
         h.update(np.asarray(c.shape, dtype=np.int64).tobytes())

@@ -297,7 +297,9 @@ def to_z_up(x: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     h = ref - ref.dot(u) * u
     h /= np.linalg.norm(h)
     f = np.cross(u, h)
-    return np.asarray(x, dtype=np.float64) @ np.stack([h, f, u], axis=1)
+    x = np.asarray(x, dtype=np.float64)
+    # one (points, 3) @ (3, 3) product: on (N, T, J, 3) directly numpy loops over N*T tiny ones
+    return (x.reshape(-1, 3) @ np.stack([h, f, u], axis=1)).reshape(x.shape)
 
 
 _REGISTRY: dict[str, Skeleton] = {"smpl24": SMPL24, "cmu20": CMU20}
