@@ -19,44 +19,51 @@ import torch
 from torch import nn
 
 
-class GaussianGRU(nn.Module):
-    def __init__(self, input_size: int, output_size: int, hidden_size: int, n_layers: int):
+class _GRUCellStack(nn.Module):
+    """What both published networks share: a Linear embedding, then `nn.GRUCell`s called one by
+    one in a Python loop, their hidden states kept on the module between frames."""
+
+    def __init__(self, input_size: int, hidden_size: int, n_layers: int):
         super().__init__()
         self.n_layers, self.hidden_size = n_layers, hidden_size
         self.embed = nn.Linear(input_size, hidden_size)
         self.gru = nn.ModuleList([nn.GRUCell(hidden_size, hidden_size) for _ in range(n_layers)])
-        self.mu_net = nn.Linear(hidden_size, output_size)
-        self.logvar_net = nn.Linear(hidden_size, output_size)
 
     def init_hidden(self, batch: int) -> None:
         self.hidden = [torch.zeros(batch, self.hidden_size) for _ in range(self.n_layers)]
 
-    def forward(self, inputs: torch.Tensor):
+    def _recur(self, inputs: torch.Tensor) -> torch.Tensor:
         h_in = self.embed(inputs)
         for i in range(self.n_layers):
             self.hidden[i] = self.gru[i](h_in, self.hidden[i])
             h_in = self.hidden[i]
+        return h_in
+
+
+class GaussianGRU(_GRUCellStack):
+    """... then Linear mu and Linear logvar, and the reparameterised z."""
+
+    def __init__(self, input_size: int, output_size: int, hidden_size: int, n_layers: int):
+        super().__init__(input_size, hidden_size, n_layers)
+        self.mu_net = nn.Linear(hidden_size, output_size)
+        self.logvar_net = nn.Linear(hidden_size, output_size)
+
+    def forward(self, inputs: torch.Tensor):
+        h_in = self._recur(inputs)
         mu, logvar = self.mu_net(h_in), self.logvar_net(h_in)
         z = mu + torch.randn_like(mu) * logvar.mul(0.5).exp()
         return z, mu, logvar, h_in
 
 
-class DecoderGRU(nn.Module):
+class DecoderGRU(_GRUCellStack):
+    """... then Linear to the pose."""
+
     def __init__(self, input_size: int, output_size: int, hidden_size: int, n_layers: int):
-        super().__init__()
-        self.n_layers, self.hidden_size = n_layers, hidden_size
-        self.embed = nn.Linear(input_size, hidden_size)
-        self.gru = nn.ModuleList([nn.GRUCell(hidden_size, hidden_size) for _ in range(n_layers)])
+        super().__init__(input_size, hidden_size, n_layers)
         self.output = nn.Linear(hidden_size, output_size)
 
-    def init_hidden(self, batch: int) -> None:
-        self.hidden = [torch.zeros(batch, self.hidden_size) for _ in range(self.n_layers)]
-
     def forward(self, inputs: torch.Tensor):
-        h_in = self.embed(inputs)
-        for i in range(self.n_layers):
-            self.hidden[i] = self.gru[i](h_in, self.hidden[i])
-            h_in = self.hidden[i]
+        h_in = self._recur(inputs)
         return self.output(h_in), h_in
 
 
@@ -107,4 +114,4 @@ class OriginalA2M(nn.Module):
         opt.zero_grad()
         loss.backward()
         opt.step()
-        return float(loss)
+        return loss.item()

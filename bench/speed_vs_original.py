@@ -121,13 +121,10 @@ def main() -> None:
                 out[f"sample_batch{batch}_{k}_ms_per_motion"] = round(1e3 * v / batch, 3)
                 out[f"sample_batch{batch}_{k}_motions_per_s"] = round(batch / v, 1)
             print(batch, m, flush=True)
-    steps = {}
-    for name, model in (("shipped", ours(SHIPPED)), ("plain", ours(PLAIN)), ("original", original())):
-        fns = trainer_step(model)
-        steps[name] = {own: fn for own, fn in fns.items()}
-    flat = {(n, own): fn for n, d in steps.items() for own, fn in d.items()}
-    m = interleaved(flat, max(3, args.reps // 2))
-    for name in steps:
+    names = ("shipped", "plain", "original")
+    steps = {name: trainer_step(model) for name, model in zip(names, (ours(SHIPPED), ours(PLAIN), original()))}
+    m = interleaved({(n, own): fn for n, d in steps.items() for own, fn in d.items()}, max(3, args.reps // 2))
+    for name in names:
         step_s = 0.6 * m[(name, True)] + 0.4 * m[(name, False)]
         out[f"train_step_batch128_{name}_ms"] = round(1e3 * step_s, 1)
         out[f"train_step_batch128_{name}_own_prediction_ms"] = round(1e3 * m[(name, True)], 1)

@@ -139,39 +139,40 @@ def test_config_ranges_refused():
         GPDM(GPDMConfig(max_frames=1), 24, 3)
 
 
-def test_unfitted_class_refused(tmp_path, humanact12_dir):
-    from motiongen.api import load_pretrained
+@pytest.fixture
+def tiny_gpdm(tmp_path, humanact12_dir):
+    """The folder of a GPDM fitted by the tiny recipe on the synthetic data (3 of 12 classes)."""
     from motiongen.training.run import resolve_config, train
 
     cfg = resolve_config("configs/tiny/gpdm.yaml", [f"data.path={humanact12_dir}", f"train.out_dir={tmp_path}"], None)
     train(cfg, quiet=True)
-    gen = load_pretrained(tmp_path)
+    return tmp_path
+
+
+def test_unfitted_class_refused(tiny_gpdm):
+    from motiongen.api import load_pretrained
+
+    gen = load_pretrained(tiny_gpdm)
     with pytest.raises(MotionGenError, match="no model of class 2 .*no clip of it"):
         gen.sample("run", length=5, seed=0)
     x = gen.sample("walk", num=3, length=40, seed=0, sampler="hmc")
     assert x.shape == (3, 40, 24, 3) and np.isfinite(x).all()
 
 
-def test_evaluate_with_a_text_option(tmp_path, humanact12_dir, capsys):
+def test_evaluate_with_a_text_option(tiny_gpdm, humanact12_dir, capsys):
     """`evaluate --sampler hmc` (a string-valued option) names its row after it."""
     from motiongen.cli import main
-    from motiongen.training.run import resolve_config, train
 
-    cfg = resolve_config("configs/tiny/gpdm.yaml", [f"data.path={humanact12_dir}", f"train.out_dir={tmp_path}"], None)
-    train(cfg, quiet=True)
-    argv = ["evaluate", "--data", str(humanact12_dir), "--checkpoint", str(tmp_path), "--reps", "1", "--no-mmd",
+    argv = ["evaluate", "--data", str(humanact12_dir), "--checkpoint", str(tiny_gpdm), "--reps", "1", "--no-mmd",
             "--quiet", "--sampler", "hmc"]  # fmt: skip
     assert main(argv) == 0
     assert "(sampler hmc)" in capsys.readouterr().out
 
 
-def test_plot_cli(tmp_path, humanact12_dir):
+def test_plot_cli(tiny_gpdm, tmp_path):
     from motiongen.cli import main
-    from motiongen.training.run import resolve_config, train
 
-    cfg = resolve_config("configs/tiny/gpdm.yaml", [f"data.path={humanact12_dir}", f"train.out_dir={tmp_path}"], None)
-    train(cfg, quiet=True)
-    assert main(["gpdm", "plot", str(tmp_path), "--out", str(tmp_path / "latents.png")]) == 0
+    assert main(["gpdm", "plot", str(tiny_gpdm), "--out", str(tmp_path / "latents.png")]) == 0
     from PIL import Image
 
     im = np.asarray(Image.open(tmp_path / "latents.png").convert("L"))

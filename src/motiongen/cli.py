@@ -387,11 +387,13 @@ def _initial_pose(path: str | None, skeleton, frames: int = 1):
         raise MotionGenError(f"{path}: has {len(clip)} frames, --initial-frames asks for {frames}")
     x = clip[:frames]
     # units: bones ~1000x or ~1/1000 the skeleton's are a millimetre/metre mix-up, not a pose
-    child = [j for j, p in enumerate(skeleton.parents) if p >= 0]
-    ratio = skeleton.bone_scale(x) / max(float(np.median([skeleton.bone_lengths[j] for j in child])), 1e-12)
-    if not 0.1 < ratio < 10:
+    from motiongen.skeleton.skeleton import unit_mixup
+
+    ratio = skeleton.bone_scale(x) / max(skeleton.nominal_bone_scale(), 1e-12)
+    likely = unit_mixup(ratio)
+    if likely:
         raise MotionGenError(f"{path}: its bones are {ratio:.3g}x the skeleton's; the pose is in other units "
-                             f"({'millimetres' if ratio > 10 else 'kilometres or metres-for-mm'}?)")  # fmt: skip
+                             f"({likely} where the data is in {skeleton.units}?)")  # fmt: skip
     return (x - x[:1, skeleton.root : skeleton.root + 1]).astype(np.float32)
 
 

@@ -25,6 +25,7 @@ from motiongen.errors import MotionGenError
 from motiongen.metrics import core
 from motiongen.metrics.evaluator import LoadedEvaluator, dataset_protocol, load_evaluator
 from motiongen.skeleton import Skeleton, to_z_up
+from motiongen.skeleton.skeleton import unit_mixup
 
 COLUMNS = [
     ("fid", "FID ↓"),
@@ -266,10 +267,9 @@ def check_units(ds: MotionDataset, motion: np.ndarray, where: str) -> None:
     """Refuse motions whose bones are ~1000x, ~100x or ~1/1000 the real clips' (mm, cm or km for m)."""
     real = ds.skeleton.bone_scale(np.concatenate([c[:5] for c in ds.clips[:200]]))
     ratio = ds.skeleton.bone_scale(motion[:200, :5]) / max(real, 1e-12)
-    if not 0.2 < ratio < 5:
-        unit = {1000: "millimetres", 100: "centimetres", 0.001: "kilometres"}
-        likely = min(unit, key=lambda u: abs(np.log10(ratio / u)))
-        raise MotionGenError(f"{where}: bones are {ratio:.3g}x the real clips' ({unit[likely]} where the data is in "
+    likely = unit_mixup(ratio)
+    if likely:
+        raise MotionGenError(f"{where}: bones are {ratio:.3g}x the real clips' ({likely} where the data is in "
                              f"{ds.skeleton.units}?); convert the motions to the data's units")  # fmt: skip
 
 

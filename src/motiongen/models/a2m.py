@@ -34,7 +34,7 @@ from torch import nn
 
 from motiongen.errors import MotionGenError
 from motiongen.models.base import MotionGenerator, SampleOption
-from motiongen.models.layers import GaussianGRU, check_temperature, gaussian_kl, mlp
+from motiongen.models.layers import GaussianGRU, check_nonnegative, gaussian_kl, mlp
 from motiongen.models.registry import register_model
 from motiongen.skeleton import Skeleton
 from motiongen.skeleton.kinematics import lie_to_positions, positions_to_lie
@@ -128,7 +128,7 @@ TEMPERATURE_HELP = (
 class ActionToMotion(MotionGenerator):
     config_class = A2MConfig
     train_step = "supervised"
-    sample_options = (SampleOption("temperature", float, TEMPERATURE_HELP, check_temperature),)
+    sample_options = (SampleOption("temperature", float, TEMPERATURE_HELP, check_nonnegative),)
     supports_action_weights = True
 
     @classmethod
@@ -137,7 +137,7 @@ class ActionToMotion(MotionGenerator):
 
     def __init__(self, cfg: A2MConfig, num_joints: int, num_classes: int, skeleton: Skeleton):
         super().__init__()
-        check_temperature(cfg.temperature, "model.temperature")
+        check_nonnegative(cfg.temperature, "model.temperature")
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
         lie = cfg.representation == "lie"
         D = num_joints * 3 + 3 * lie  # lie: root position + one axis-angle per joint

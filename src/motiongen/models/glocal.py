@@ -34,7 +34,7 @@ from torch import nn
 
 from motiongen.errors import MotionGenError
 from motiongen.models.base import MotionGenerator, SampleOption
-from motiongen.models.layers import GaussianGRU, check_temperature, gaussian_kl, mlp
+from motiongen.models.layers import GaussianGRU, check_nonnegative, gaussian_kl, mlp
 from motiongen.models.registry import register_model
 from motiongen.skeleton import Skeleton
 
@@ -74,10 +74,10 @@ class GlocalNet(MotionGenerator):
     config_class = GlocalConfig
     train_step = "supervised"
     sample_options = (
-        SampleOption("temperature", float, TEMPERATURE_HELP, check_temperature),
+        SampleOption("temperature", float, TEMPERATURE_HELP, check_nonnegative),
         SampleOption("context_keys", int, "every C keys GloGen's recurrent state is recomputed from zero over the "
                      "last C keys, so it is never older than 2C keys (0: never; training windows have 16)",
-                     lambda v, n: _check_context(v, n)),
+                     check_nonnegative),
     )  # fmt: skip
 
     @classmethod
@@ -88,7 +88,7 @@ class GlocalNet(MotionGenerator):
         super().__init__()
         if cfg.key_every < 1:
             raise MotionGenError(f"model.key_every must be >= 1, not {cfg.key_every}")
-        check_temperature(cfg.temperature, "model.temperature")
+        check_nonnegative(cfg.temperature, "model.temperature")
         self.config, self.num_joints, self.num_classes, self.root = cfg, num_joints, num_classes, skeleton.root
         J3, C, H, Z, k = num_joints * 3, num_classes, cfg.hidden, cfg.latent, cfg.key_every
         self.pose_dim, self.key_dim = J3, J3 + 3
@@ -120,14 +120,15 @@ class GlocalNet(MotionGenerator):
 
     # ---- GloGen ----------------------------------------------------------------------------------
     def _step(self, prev: torch.Tensor, a: torch.Tensor, hp, hd, eps: torch.Tensor | None, z=None):
-        """One key from the previous one (B, D): (prior mu, logvar), key, new hidden states."""
+        """One key from the previous one (B, D): (prior mu, logvar), key, new hidden states, and the
+        latent it used (`z`, or mu + eps * std)."""
         mu_p, lv_p, hp = self.prior(torch.cat([prev, a], -1)[:, None], hp)
         if z is None:
             z = mu_p[:, 0] + eps * (0.5 * lv_p[:, 0]).exp()
         y, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, a], -1))[:, None], hd)
         out = self.dec_out(y[:, 0])
         key = torch.cat([prev[:, : self.pose_dim] + out[:, : self.pose_dim], out[:, self.pose_dim :]], -1)
-        return (mu_p[:, 0], lv_p[:, 0]), key, hp, hd
+        return (mu_p[:, 0], lv_p[:, 0]), key, hp, hd, z
 
     def _glogen_train(self, y: torch.Tensor, a: torch.Tensor, own: bool) -> tuple[torch.Tensor, torch.Tensor]:
         """Reconstructed keys 1..N-1 (B, N-1, D) given the real keys, and the KL per key (B, N-1)."""
@@ -138,7 +139,7 @@ class GlocalNet(MotionGenerator):
         z = mu + torch.randn_like(mu) * (0.5 * lv).exp()
         prev, hp, hd, keys, kls = y[:, 0], None, None, [], []
         for j in range(1, N):
-            (mu_p, lv_p), key, hp, hd = self._step(prev, a, hp, hd, None, z[:, j])
+            (mu_p, lv_p), key, hp, hd, _ = self._step(prev, a, hp, hd, None, z[:, j])
             kls.append(gaussian_kl(mu[:, j], lv[:, j], mu_p, lv_p))
             keys.append(key)
             prev = key if own else y[:, j]
@@ -261,10 +262,10 @@ class GlocalNet(MotionGenerator):
         for j in range(1, N):
             if context_keys and j > context_keys and (j - 1) % context_keys == 0:
                 hp, hd = self._refreshed_states(prevs[-context_keys:], zs[-context_keys:], a)
-            (mu_p, lv_p), key, hp, hd = self._step(prev, a, hp, hd, eps[:, j])
+            _, key, hp, hd, zj = self._step(prev, a, hp, hd, eps[:, j])
             if context_keys:
                 prevs.append(prev)
-                zs.append(mu_p + eps[:, j] * (0.5 * lv_p).exp())
+                zs.append(zj)
             if j < given_keys:
                 key = gy[:, j]
             keys.append(key)
@@ -275,8 +276,3 @@ class GlocalNet(MotionGenerator):
         if initial_pose is not None:
             x[:, : initial_pose.shape[1]] = initial_pose.to(dev).float()
         return x
-
-
-def _check_context(value: int, name: str) -> None:
-    if value < 0:
-        raise MotionGenError(f"{name} must be a whole number of keys >= 0, not {value}")

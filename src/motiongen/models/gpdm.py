@@ -46,6 +46,7 @@ from torch import nn
 
 from motiongen.errors import MotionGenError
 from motiongen.models.base import MotionGenerator, SampleOption
+from motiongen.models.layers import check_nonnegative
 from motiongen.models.registry import register_model
 
 F64 = torch.float64
@@ -126,6 +127,21 @@ def pose_features(motion: torch.Tensor, root: int, step: int, up: torch.Tensor) 
     return torch.cat([local, v + height[..., None] * up], -1)
 
 
+def _lbfgs(params: list[torch.Tensor], loss_fn, steps: int, **tolerances) -> None:
+    """Minimise loss_fn() over `params` in place: up to `steps` L-BFGS iterations, strong Wolfe
+    line search (autograd on, also inside a no-grad sampling call)."""
+    with torch.enable_grad():
+        opt = torch.optim.LBFGS(params, max_iter=steps, line_search_fn="strong_wolfe", **tolerances)
+
+        def closure():
+            opt.zero_grad()
+            loss = loss_fn()
+            loss.backward()
+            return loss
+
+        opt.step(closure)
+
+
 def catmull_rom(points: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
     """Points (B, n, d) at times 0..n-1 -> (B, len(u), d) at times u, through every point (ends clamped)."""
     n = points.shape[1]
@@ -184,25 +200,28 @@ class ClassGPDM(nn.Module):
         ln a (4,) and ln b (2,)."""
         N, D = Yc.shape
         d = X.shape[1]
-        alpha, beta = log_alpha.exp(), log_beta.exp()
-        KY = observation_kernel(X, X, beta) + (1 / beta[1] + JITTER) * _eye(N)
-        LY = _chol(KY, "gpdm fit")
+        LY = self._observation_factor(X, log_beta.exp())
         l_y = D * LY.diagonal().log().sum() + 0.5 * (w**2 * Yc * torch.cholesky_solve(Yc, LY)).sum()
         l_y = l_y - N * w.log().sum()
-        i_in, i_out = self._pairs(N, starts)
-        Xin, Xout = X[i_in], X[i_out]
-        KX = dynamics_kernel(Xin, Xin, alpha) + (1 / alpha[3] + JITTER) * _eye(len(i_in))
-        LX = _chol(KX, "gpdm fit")
+        LX, _, Xout = self._dynamics_factor(X, log_alpha.exp(), starts)
         l_x = d * LX.diagonal().log().sum() + 0.5 * (Xout * torch.cholesky_solve(Xout, LX)).sum()
         l_x = l_x + 0.5 * (X[starts] ** 2).sum()
         prior = log_alpha.sum() + log_beta.sum() + (w**2).sum() / (2 * kappa**2)
         return l_y + (D / d if balanced else 1.0) * l_x + prior
 
+    def _observation_factor(self, X: torch.Tensor, beta: torch.Tensor) -> torch.Tensor:
+        """Cholesky factor of K_Y over the latents X (N, d), noise and jitter included."""
+        return _chol(observation_kernel(X, X, beta) + (1 / beta[1] + JITTER) * _eye(len(X)), "gpdm")
+
+    def _dynamics_factor(self, X: torch.Tensor, alpha: torch.Tensor, starts: torch.Tensor):
+        """Cholesky factor of K_X over the pairs' inputs, with those inputs and outputs (Xin, Xout)."""
+        i_in, i_out = self._pairs(len(X), starts)
+        Xin, Xout = X[i_in], X[i_out]
+        return _chol(dynamics_kernel(Xin, Xin, alpha) + (1 / alpha[3] + JITTER) * _eye(len(Xin)), "gpdm"), Xin, Xout
+
     def _closed_form_w(self, X, log_beta, Yc, kappa) -> torch.Tensor:
-        N = len(X)
-        beta = log_beta.exp()
-        LY = _chol(observation_kernel(X, X, beta) + (1 / beta[1] + JITTER) * _eye(N), "gpdm fit")
-        return torch.sqrt(N / ((Yc * torch.cholesky_solve(Yc, LY)).sum(0) + 1 / kappa**2))
+        LY = self._observation_factor(X, log_beta.exp())
+        return torch.sqrt(len(X) / ((Yc * torch.cholesky_solve(Yc, LY)).sum(0) + 1 / kappa**2))
 
     def fit(self, sequences: list[np.ndarray], cfg: GPDMConfig, log: list | None = None) -> ClassGPDM:
         """Algorithm 1 on pose-vector sequences [(n_i, D)]; `log` gets the objective per round."""
@@ -228,23 +247,11 @@ class ClassGPDM(nn.Module):
             return self.neg_log_posterior(X, _bounded(raw_alpha), _bounded(raw_beta), w, Yc, starts, cfg.balanced,
                                           cfg.kappa)  # fmt: skip
 
-        def minimise(params: list[torch.Tensor]) -> None:
-            opt = torch.optim.LBFGS(params, max_iter=cfg.lbfgs_steps, line_search_fn="strong_wolfe",
-                                    tolerance_grad=1e-9, tolerance_change=1e-12)  # fmt: skip
-
-            def closure():
-                opt.zero_grad()
-                loss = objective()
-                loss.backward()
-                return loss
-
-            opt.step(closure)
-
         for _ in range(cfg.iterations):
             with torch.no_grad():
                 w = self._closed_form_w(X, _bounded(raw_beta), Yc, cfg.kappa)
-            minimise([raw_alpha, raw_beta])
-            minimise([X])
+            for params in ([raw_alpha, raw_beta], [X]):  # the hyperparameters, then the latents
+                _lbfgs(params, objective, cfg.lbfgs_steps, tolerance_grad=1e-9, tolerance_change=1e-12)
             if log is not None:
                 with torch.no_grad():
                     log.append(float(objective()))
@@ -262,12 +269,10 @@ class ClassGPDM(nn.Module):
     def _prepared(self) -> dict:
         """Cholesky factors and solves the predictions reuse (rebuilt after a fit or a load)."""
         if self._cache is None:
-            X, alpha, beta = self.X_, self.log_alpha_.exp(), self.log_beta_.exp()
+            alpha, beta = self.log_alpha_.exp(), self.log_beta_.exp()
             Yc = (self.Y_.to(F64) - self.mean_) / self.spread_
-            LY = _chol(observation_kernel(X, X, beta) + (1 / beta[1] + JITTER) * _eye(len(X)), "gpdm")
-            i_in, i_out = self._pairs(len(X), self.starts_)
-            Xin, Xout = X[i_in], X[i_out]
-            LX = _chol(dynamics_kernel(Xin, Xin, alpha) + (1 / alpha[3] + JITTER) * _eye(len(Xin)), "gpdm")
+            LY = self._observation_factor(self.X_, beta)
+            LX, Xin, Xout = self._dynamics_factor(self.X_, alpha, self.starts_)
             self._cache = {
                 "alpha": alpha, "beta": beta, "LY": LY, "AY": torch.cholesky_solve(Yc, LY),
                 "Xin": Xin, "Xout": Xout, "LX": LX, "AX": torch.cholesky_solve(Xout, LX),
@@ -308,16 +313,7 @@ class ClassGPDM(nn.Module):
         Y = self.Y_.to(F64)
         d2 = (((y[:, None, dims] - Y[None, :, dims]) * self.w_[dims]) ** 2).sum(-1)
         x = self.X_[d2.argmin(1)].clone().requires_grad_(True)
-        with torch.enable_grad():
-            opt = torch.optim.LBFGS([x], max_iter=steps, line_search_fn="strong_wolfe")
-
-            def closure():
-                opt.zero_grad()
-                loss = self._pose_nll(y, x, dims).sum()
-                loss.backward()
-                return loss
-
-            opt.step(closure)
+        _lbfgs([x], lambda: self._pose_nll(y, x, dims).sum(), steps)
         return x.detach()
 
     def path_log_likelihood(self, y: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
@@ -339,17 +335,7 @@ class ClassGPDM(nn.Module):
         y = y.detach().to(F64)
         B, n, D = y.shape
         x = self.project(y.reshape(B * n, D)).view(B, n, -1).requires_grad_(True)
-        with torch.enable_grad():
-            opt = torch.optim.LBFGS([x], max_iter=steps, line_search_fn="strong_wolfe",
-                                    tolerance_grad=1e-10, tolerance_change=1e-14)  # fmt: skip
-
-            def closure():
-                opt.zero_grad()
-                loss = -self.path_log_likelihood(y, x).sum()
-                loss.backward()
-                return loss
-
-            opt.step(closure)
+        _lbfgs([x], lambda: -self.path_log_likelihood(y, x).sum(), steps, tolerance_grad=1e-10, tolerance_change=1e-14)
         return x.detach()
 
     def path_energy(self, x0: torch.Tensor, path: torch.Tensor) -> torch.Tensor:
@@ -376,7 +362,7 @@ class GPDM(MotionGenerator):
     sampling_needs_autograd = True  # L-BFGS for a given pose's latent, HMC's gradients
     sample_options = (
         SampleOption("noise_scale", float, "latent noise, times the dynamics GP's predictive std",
-                     lambda v, n: _check_nonnegative(v, n)),
+                     check_nonnegative),
         SampleOption("sampler", str, "mean (mean + noise, step by step) or hmc (the whole path)",
                      lambda v, n: _check_choice(v, n, ("mean", "hmc"))),
     )  # fmt: skip
@@ -576,11 +562,6 @@ class GPDM(MotionGenerator):
         m = self.classes[c]
         ends = m.starts_.tolist()[1:] + [len(m.X_)]
         return [m.X_[a:b].numpy() for a, b in zip(m.starts_.tolist(), ends)]
-
-
-def _check_nonnegative(v: float, name: str) -> None:
-    if not (math.isfinite(v) and v >= 0):
-        raise MotionGenError(f"{name} must be a finite number >= 0, not {v}")
 
 
 def _check_choice(v: str, name: str, choices: tuple[str, ...]) -> None:

@@ -36,6 +36,7 @@ def gaussian_kl(mu: torch.Tensor, logvar: torch.Tensor, mu_p: torch.Tensor, logv
     return 0.5 * (logvar_p - logvar + (logvar.exp() + (mu - mu_p) ** 2) / logvar_p.exp() - 1).sum(-1)
 
 
-def check_temperature(temperature: float, name: str = "temperature") -> None:
-    if not (np.isfinite(temperature) and temperature >= 0):
-        raise MotionGenError(f"{name} must be a finite number >= 0, not {temperature}")
+def check_nonnegative(value: float, name: str = "temperature") -> None:
+    """A finite number >= 0 (a temperature, a noise scale), or a one-line error naming it."""
+    if not (np.isfinite(value) and value >= 0):
+        raise MotionGenError(f"{name} must be a finite number >= 0, not {value}")

@@ -111,6 +111,10 @@ class Skeleton:
         child = [j for j, p in enumerate(self.parents) if p >= 0]
         return float(np.median(np.linalg.norm(x[:, child] - x[:, [self.parents[j] for j in child]], axis=-1)))
 
+    def nominal_bone_scale(self) -> float:
+        """The median of the skeleton's own bone lengths: `bone_scale` of a motion in its units."""
+        return float(np.median([self.bone_lengths[j] for j, p in enumerate(self.parents) if p >= 0]))
+
     # ---- serialisation -------------------------------------------------------------------------
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -300,6 +304,15 @@ def to_z_up(x: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     x = np.asarray(x, dtype=np.float64)
     # one (points, 3) @ (3, 3) product: on (N, T, J, 3) directly numpy loops over N*T tiny ones
     return (x.reshape(-1, 3) @ np.stack([h, f, u], axis=1)).reshape(x.shape)
+
+
+def unit_mixup(ratio: float) -> str | None:
+    """For the ratio of a motion's bone scale to the expected one: None when it is 0.2..5 (the same
+    units), else the unit the motion is likely in where metres were expected."""
+    if 0.2 < ratio < 5:
+        return None
+    units = {1000: "millimetres", 100: "centimetres", 0.001: "kilometres"}
+    return units[min(units, key=lambda u: abs(np.log10(max(ratio, 1e-300) / u)))]
 
 
 _REGISTRY: dict[str, Skeleton] = {"smpl24": SMPL24, "cmu20": CMU20}
