@@ -104,6 +104,31 @@ def test_crop_pad_root_offset():
     assert np.allclose(c[0, 0], 0)
 
 
+def test_chained_windows_run_on_into_clips_of_the_same_action():
+    """Past a clip's end a chained window blends into a same-action clip whose start is nearest:
+    no frame repeats the last pose, the transition is continuous, the next clip's own motion
+    follows, and the rng draws of unchained batches are untouched."""
+    from motiongen.data.batching import WindowBatcher, chain_successors
+
+    sk = get_skeleton("smpl24")
+    clips = [random_motion("smpl24", T, seed=i) + [0, 0, i] for i, T in enumerate([5, 7, 6, 30])]
+    actions = np.array([0, 0, 1, 1])
+    succ = chain_successors(clips, actions, sk.root, k=2)
+    assert all(set(s) <= set(np.flatnonzero(actions == actions[i])) for i, s in enumerate(succ))
+    chained = WindowBatcher(clips, actions, sk, 20, 1.0, 0.0, seed=0, pad_mask=True, chain_clips=True, chain_blend=3)
+    b = chained(0, 16)
+    x, a = b["motion"].numpy(), b["action"].numpy()
+    assert b["mask"].all() and x.shape == (16, 20, 24, 3)
+    step = np.linalg.norm(np.diff(x, axis=1), axis=-1).mean(-1)  # (B, T-1)
+    short = a == 0  # classes 0's clips are 5-7 frames: every window of 20 crosses at least two junctions
+    assert (step[short] > 1e-6).all()  # never a held pose
+    jumps = np.linalg.norm(x[:, :, sk.root] - np.roll(x[:, :, sk.root], 1, axis=1), axis=-1)[:, 1:]
+    assert jumps.max() < 1.0  # the clips sit 1 m apart: each chained clip was moved to the last one's end
+    plain = WindowBatcher(clips, actions, sk, 20, 1.0, 0.0, seed=0, pad_mask=True)(0, 16)
+    assert np.array_equal(plain["action"].numpy(), a)  # same clips drawn
+    assert (~plain["mask"][short]).any()
+
+
 def test_mirror_is_an_involution_and_swaps_sides():
     sk = get_skeleton("smpl24")
     x = random_motion("smpl24", 5, 0)

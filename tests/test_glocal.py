@@ -37,6 +37,26 @@ def test_each_stage_trains_its_own_part(stage, terms):
     assert ("dec_gru" in has_grad) == (stage != "local")
 
 
+def test_local_latent_gives_detail_and_trains_its_posterior():
+    """With local_latent LocGen is a conditional VAE: its posterior gets gradients in training, and
+    samples from the same keys differ only between keys (LocGen's noise); keys stay exactly hit."""
+    torch.manual_seed(0)
+    cfg = GlocalConfig(key_every=3, hidden=16, latent=4, local_hidden=16, local_latent=3, stage="local")
+    m = GlocalNet(cfg, 24, 3, get_skeleton("smpl24"))
+    out = m({"motion": torch.randn(4, 13, 24, 3) * 0.1, "action": torch.tensor([0, 1, 2, 0])})
+    assert "local_kl" in out
+    sum(v for k, v in out.items() if not k.startswith("_")).backward()
+    assert m.local_post[0].weight.grad.abs().sum() > 0
+    m.eval()
+    noise = m.make_noise(2, 13, torch.Generator().manual_seed(0))
+    other = {**noise, "eps_local": torch.randn_like(noise["eps_local"])}
+    a = torch.tensor([0, 2])
+    x, y = m.sample(a, 13, noise=noise), m.sample(a, 13, noise=other)
+    assert torch.allclose(x[:, ::3], y[:, ::3]) and not torch.allclose(x, y)
+    with pytest.raises(MotionGenError, match="eps_local"):
+        m.sample(a, 13, noise={"eps": noise["eps"], "eps0": noise["eps0"]})
+
+
 def test_padding_past_a_clip_is_masked():
     m = _model()
     m.config.stage = "local"

@@ -1,4 +1,5 @@
-"""Training batches of 3D joint data: random windows, root-offset, optionally mirrored."""
+"""Training batches of 3D joint data: random windows, root-offset, optionally mirrored; optionally
+windows that run on past a clip's end into other clips of the same action (`chain_clips`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,39 @@ import torch
 from motiongen.data.transforms import crop_or_pad, mirror, root_offset
 from motiongen.skeleton import Skeleton
 
+CHAIN_CANDIDATES = 4  # a chained clip is followed by one of the this many same-action clips whose start is nearest
+
+
+def chain_successors(
+    clips: list[np.ndarray], actions: np.ndarray, root: int, k: int = CHAIN_CANDIDATES
+) -> list[np.ndarray]:
+    """For each clip, the indices of the k clips of its action (itself included) whose first body
+    pose (root-centred) is nearest its last one: the motion-graph rule (Kovar et al. 2002) for which
+    clips can follow it with the least blending."""
+    body = lambda f: (f - f[root]).ravel()  # noqa: E731
+    starts = np.stack([body(c[0]) for c in clips])
+    ends = np.stack([body(c[-1]) for c in clips])
+    out = []
+    for i in range(len(clips)):
+        same = np.flatnonzero(actions == actions[i])
+        d = np.linalg.norm(starts[same] - ends[i], axis=1)
+        out.append(same[np.argsort(d, kind="stable")[:k]])
+    return out
+
+
+def blend_into(a: np.ndarray, b: np.ndarray, frames: int, root: int, up: np.ndarray) -> np.ndarray:
+    """Clip b (T, J, 3) moved to continue from a's last frame: `frames` transition frames that
+    interpolate the root-centred body and the root's height from a's last pose to b's first, then
+    b itself, shifted horizontally so its root starts where a's ended."""
+    last, first = a[-1], b[0]
+    shift = last[root] - first[root]
+    shift = shift - (shift @ up) * up  # horizontal only: b keeps its own floor height
+    w = (np.arange(1, frames + 1) / (frames + 1))[:, None, None]
+    body = (1 - w) * (last - last[root]) + w * (first - first[root])
+    height = (1 - w) * (last[root] @ up) + w * (first[root] @ up)
+    level = last[root] - (last[root] @ up) * up + height * up  # (frames, 1, 3) broadcast below
+    return np.concatenate([body + level, b + shift], axis=0)
+
 
 class WindowBatcher:
     """Random windows of `length` frames (padded if shorter), root-offset, optionally mirrored.
@@ -16,23 +50,43 @@ class WindowBatcher:
     (seed, step), so a resumed run gets the batches an uninterrupted one would, and under torchrun
     each process takes its slice of the same global batch: {"motion": (B, L, J, 3), "action": (B,)},
     and with `pad_mask` also "mask" (B, L) bool, True on the clip's own frames.
+
+    With `chain_clips` a window that runs past its clip's end is not padded: it goes on into a clip
+    of the same action (one of the CHAIN_CANDIDATES whose start is nearest, `chain_successors`)
+    through `chain_blend` interpolated frames (`blend_into`), and so on, so a model sees what follows
+    the end of an action: the action again. Every frame is then real (the mask is all True).
     """
 
     def __init__(
         self, clips: list[np.ndarray], actions: np.ndarray, skeleton: Skeleton, length: int, scale: float,
-        mirror_prob: float, seed: int, device: str = "cpu", pad_mask: bool = False,
+        mirror_prob: float, seed: int, device: str = "cpu", pad_mask: bool = False, chain_clips: bool = False,
+        chain_blend: int = 8,
     ):  # fmt: skip
         self.clips = [c * scale for c in clips]
         self.actions = actions
         self.skeleton, self.length, self.mirror_prob = skeleton, length, mirror_prob
         self.seed, self.device, self.pad_mask = seed, device, pad_mask
+        self.chain_blend = chain_blend
+        self.successors = chain_successors(self.clips, actions, skeleton.root) if chain_clips else None
+        self.up = np.asarray(skeleton.up, dtype=np.float64)
+
+    def _chained(self, i: int, rng: np.random.Generator) -> np.ndarray:
+        """A window of clip i from the start crop_or_pad would take, run on through chained clips."""
+        clip = self.clips[i]
+        start = int(rng.integers(0, max(len(clip) - self.length, 0) + 1))
+        seq = clip[start:]
+        while len(seq) < self.length:
+            i = int(self.successors[i][rng.integers(len(self.successors[i]))])
+            seq = np.concatenate([seq, blend_into(seq, self.clips[i], self.chain_blend, self.skeleton.root, self.up)])
+        return seq[: self.length]
 
     def __call__(self, step: int, batch_size: int, rank: int = 0, world: int = 1) -> dict[str, torch.Tensor]:
         rng = np.random.default_rng([self.seed, step])
         index = rng.integers(0, len(self.clips), batch_size)
         windows = []
         for i in index:
-            w = root_offset(crop_or_pad(self.clips[i], self.length, rng), self.skeleton.root)
+            w = self._chained(i, rng) if self.successors else crop_or_pad(self.clips[i], self.length, rng)
+            w = root_offset(w, self.skeleton.root)
             if self.mirror_prob and rng.random() < self.mirror_prob:
                 w = mirror(w, self.skeleton)
             windows.append(w)
@@ -40,6 +94,7 @@ class WindowBatcher:
         motion = torch.as_tensor(np.stack(windows[lo:hi]), dtype=torch.float32, device=self.device)
         batch = {"motion": motion, "action": torch.as_tensor(self.actions[index[lo:hi]], device=self.device)}
         if self.pad_mask:  # which frames are the clip's own, not padding that repeats its last pose
-            real = np.minimum([len(self.clips[i]) for i in index[lo:hi]], self.length)
+            own = [self.length if self.successors else len(self.clips[i]) for i in index[lo:hi]]
+            real = np.minimum(own, self.length)
             batch["mask"] = torch.as_tensor(np.arange(self.length)[None] < real[:, None], device=self.device)
         return batch

@@ -68,12 +68,13 @@ class MotionDataset:
             "source": Path(self.source).name,
         }
 
-    def batcher(self, length: int, scale: float, mirror: bool, seed: int, device: str = "cpu", pad_mask: bool = False):
+    def batcher(self, length: int, scale: float, mirror: bool, seed: int, device: str = "cpu", pad_mask: bool = False,
+                chain_clips: bool = False, chain_blend: int = 8):  # fmt: skip
         """The training batches: random windows of `length` frames (`data.batching.WindowBatcher`)."""
         from motiongen.data.batching import WindowBatcher
 
         return WindowBatcher(self.clips, self.actions, self.skeleton, length, scale, 0.5 if mirror else 0.0,
-                             seed, device, pad_mask)  # fmt: skip
+                             seed, device, pad_mask, chain_clips, chain_blend)  # fmt: skip
 
     def class_counts(self) -> np.ndarray:
         return np.bincount(self.actions, minlength=self.num_classes)

@@ -12,15 +12,19 @@ about where the body is, only how it moved: long samples do not drift out of the
     LocGen   the k-1 frames between keys j and j+1, from keys j-1..j+2 and the action: an MLP
              giving residuals over the linear interpolation between keys j and j+1, so segments
              meet exactly at the keys and their neighbours carry the velocity across borders.
+             With `local_latent` > 0 it is a conditional VAE too: a latent per segment (posterior
+             from the true frames, prior N(0, I)) carries the detail that keys do not fix, which a
+             deterministic regression averages away (samples then move less than real clips).
 
 Loss (the paper's): l1 * L_J + l2 * L_MF, L_J = mean_t ||X_t - X^_t||_2 over the pose vector,
 L_MF = mean_t ||V_t - V^_t||_2 over the motion flow V_t = X_{t+1} - X_t, on the keys for GloGen
 and on the dense frames for LocGen, plus the VAE's KL terms (what keeps samples from one start
-diverse). `stage` picks what a training phase optimises: "global" (GloGen on real keys), "local"
+diverse; LocGen's KL weighs `kl_weight` too). `stage` picks what a training phase optimises: "global" (GloGen on real keys), "local"
 (LocGen on real keys) or "joint" (both end to end: LocGen on GloGen's reconstructed keys).
 
 Windows padded past a clip's end are masked (`data.pad_mask: true`): the model never learns that
-motion stops where a clip does. Sampling costs T/k recurrent steps and one batched MLP call: linear
+motion stops where a clip does. With `data.chain_clips: true` windows instead run on into other
+clips of the same action (`data.batching`), so GloGen learns what follows an action's end. Sampling costs T/k recurrent steps and one batched MLP call: linear
 in T, any T >= 1.
 """
 
@@ -46,6 +50,7 @@ class GlocalConfig:
     hidden: int = 128
     latent: int = 32
     local_hidden: int = 256
+    local_latent: int = 0  # LocGen's latent per segment (0: a deterministic LocGen, as runs 1-2)
     stage: Literal["global", "local", "joint"] = "joint"  # what a training phase optimises
     joint_weight: float = 1.0  # l1 (L_J)
     flow_weight: float = 1.0  # l2 (L_MF)
@@ -66,7 +71,7 @@ def _masked_mean(v: torch.Tensor, m: torch.Tensor) -> torch.Tensor:
     return (v * m).sum() / m.sum().clamp(min=1.0)
 
 
-TEMPERATURE_HELP = "scale of GloGen's latent noise std (1: the learned prior; <1: less diverse); default: the config's"
+TEMPERATURE_HELP = "scale of the latent noise std, GloGen's and LocGen's (1: the learned prior; <1: less diverse); default: the config's"
 
 
 @register_model("glocal")
@@ -104,7 +109,9 @@ class GlocalNet(MotionGenerator):
         self.init_encoder = mlp(J3 + C, H, 2 * Z)
         self.init_decoder = mlp(Z + C, H, J3)
         # LocGen: keys j-1..j+2 (pose + root relative to key j) and the action -> k-1 frames
-        self.local = mlp(4 * D + C, cfg.local_hidden, max(k - 1, 1) * D) if k > 1 else None
+        Zl = cfg.local_latent if k > 1 else 0
+        self.local = mlp(4 * D + C + Zl, cfg.local_hidden, max(k - 1, 1) * D) if k > 1 else None
+        self.local_post = mlp(4 * D + C + (k - 1) * D, cfg.local_hidden, 2 * Zl) if Zl else None
 
     # ---- representation ------------------------------------------------------------------------
     def _split(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -146,18 +153,34 @@ class GlocalNet(MotionGenerator):
         return torch.stack(keys, 1), torch.stack(kls, 1)
 
     # ---- LocGen ----------------------------------------------------------------------------------
-    def _dense(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
-        """Keys' poses P (B, N, J*3) and roots (B, N, 3) -> positions (B, (N-1)k+1, J, 3)."""
+    def _segment_inputs(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor):
+        """LocGen's condition per segment j: keys j-1..j+2 (poses, roots relative to key j) and the
+        action (B, N-1, 4D + C), and the neighbours Pn, Rn (B, N-1, 4, .)."""
+        N = P.shape[1]
+        idx = torch.arange(N - 1, device=P.device)
+        nb = torch.stack([(idx - 1).clamp(min=0), idx, idx + 1, (idx + 2).clamp(max=N - 1)], -1)  # (N-1, 4)
+        Pn, Rn = P[:, nb], root[:, nb] - root[:, :-1, None]
+        cond = torch.cat([torch.cat([Pn, Rn], -1).flatten(-2), a[:, None].expand(-1, N - 1, -1)], -1)
+        return cond, Pn, Rn
+
+    def _local_posterior(self, x: torch.Tensor, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor):
+        """q(z_j | the true frames between keys j and j+1, LocGen's condition): mu, logvar (B, N-1, Zl)."""
+        k, N = self.config.key_every, P.shape[1]
+        pose, r = self._split(x[:, : (N - 1) * k].unflatten(1, (N - 1, k))[:, :, 1:])  # (B, N-1, k-1, .)
+        mids = torch.cat([pose, r - root[:, :-1, None]], -1).flatten(-2)  # roots relative to key j
+        cond, _, _ = self._segment_inputs(P, root, a)
+        return self.local_post(torch.cat([cond, mids], -1)).chunk(2, -1)
+
+    def _dense(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor, z: torch.Tensor | None = None):
+        """Keys' poses P (B, N, J*3) and roots (B, N, 3), LocGen's latents z (B, N-1, Zl) if it has
+        them -> positions (B, (N-1)k+1, J, 3)."""
         B, N, _ = P.shape
         k = self.config.key_every
         if N == 1 or k == 1:
             x = P.unflatten(-1, (self.num_joints, 3)) + root[..., None, :]
             return x
-        idx = torch.arange(N - 1, device=P.device)
-        nb = torch.stack([(idx - 1).clamp(min=0), idx, idx + 1, (idx + 2).clamp(max=N - 1)], -1)  # (N-1, 4)
-        Pn, Rn = P[:, nb], root[:, nb] - root[:, :-1, None]  # (B, N-1, 4, .): roots relative to key j
-        feats = torch.cat([Pn, Rn], -1).flatten(-2)  # (B, N-1, 4D)
-        out = self.local(torch.cat([feats, a[:, None].expand(-1, N - 1, -1)], -1))
+        cond, Pn, Rn = self._segment_inputs(P, root, a)
+        out = self.local(cond if z is None else torch.cat([cond, z], -1))
         out = out.unflatten(-1, (k - 1, self.key_dim))  # (B, N-1, k-1, D)
         w = torch.arange(1, k, device=P.device, dtype=P.dtype)[:, None] / k  # (k-1, 1)
         lerp_P = Pn[:, :, 1:2] * (1 - w) + Pn[:, :, 2:3] * w  # (B, N-1, k-1, J*3)
@@ -209,7 +232,13 @@ class GlocalNet(MotionGenerator):
                 Rk = full[..., self.pose_dim :].cumsum(1) + root[:, :1]
             else:
                 Pk, Rk = P, root
-            dense = self._dense(Pk, Rk, a)  # (B, T, J, 3)
+            z_local = None
+            if self.local_post is not None:  # the posterior sees the real keys and frames
+                mu_l, lv_l = self._local_posterior(x, P, root, a)
+                z_local = mu_l + torch.randn_like(mu_l) * (0.5 * lv_l).exp()
+                kl_l = gaussian_kl(mu_l, lv_l, torch.zeros_like(mu_l), torch.zeros_like(lv_l))
+                terms["local_kl"] = cfg.kl_weight * _masked_mean(kl_l, kmask[:, 1:])
+            dense = self._dense(Pk, Rk, a, z_local)  # (B, T, J, 3)
             d_pose, d_root = self._split(dense)
             t_pose, t_root = self._split(x)
             l_j = _masked_mean(_norm(d_pose - t_pose), mask) + _masked_mean(_norm(d_root - t_root), mask)
@@ -224,12 +253,16 @@ class GlocalNet(MotionGenerator):
         return (length - 1 + self.config.key_every - 1) // self.config.key_every + 1
 
     def make_noise(self, batch: int, length: int, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
-        """All the randomness of `sample`: GloGen's per-key noise and the first key's."""
-        Z = self.config.latent
-        return {
-            "eps": torch.randn(batch, self._num_keys(length), Z, generator=generator),
+        """All the randomness of `sample`: GloGen's per-key noise, the first key's, and LocGen's per
+        segment (if it has a latent)."""
+        Z, N = self.config.latent, self._num_keys(length)
+        noise = {
+            "eps": torch.randn(batch, N, Z, generator=generator),
             "eps0": torch.randn(batch, Z, generator=generator),
         }
+        if self.local_post is not None:
+            noise["eps_local"] = torch.randn(batch, max(N - 1, 0), self.config.local_latent, generator=generator)
+        return noise
 
     def _refreshed_states(self, prevs: list[torch.Tensor], zs: list[torch.Tensor], a: torch.Tensor):
         """GloGen's prior and decoder states after running from zero over the given keys' inputs
@@ -247,6 +280,8 @@ class GlocalNet(MotionGenerator):
         noise = noise or self.make_noise(B, length, generator)
         if tuple(noise["eps"].shape[:2]) != (B, N) or len(noise["eps0"]) != B:
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, keys), not {(B, N)}")
+        if self.local_post is not None and tuple(noise.get("eps_local", torch.empty(0)).shape[:2]) != (B, N - 1):
+            raise MotionGenError(f"noise needs eps_local of (batch, segments) {(B, N - 1)}")
         eps, eps0 = temperature * noise["eps"].to(dev), temperature * noise["eps0"].to(dev)
         a = nn.functional.one_hot(action.to(dev), self.num_classes).float()
         given_keys = 0
@@ -272,7 +307,8 @@ class GlocalNet(MotionGenerator):
             prev = key
         y = torch.stack(keys, 1)
         Pk, Rk = y[..., : self.pose_dim], y[..., self.pose_dim :].cumsum(1) + root0[:, None]
-        x = self._dense(Pk, Rk, a)[:, :length]
+        z_local = temperature * noise["eps_local"].to(dev) if self.local_post is not None else None
+        x = self._dense(Pk, Rk, a, z_local)[:, :length]
         if initial_pose is not None:
             x[:, : initial_pose.shape[1]] = initial_pose.to(dev).float()
         return x

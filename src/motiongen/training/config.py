@@ -25,6 +25,8 @@ class DataConfig:
     scale: float = 1.0  # positions are multiplied by this before training (CMU: 1/20, PROTOCOL §1)
     mirror: bool = False  # left/right mirroring as augmentation
     pad_mask: bool = False  # batches carry a mask of each window's real frames (padding repeats the last pose)
+    chain_clips: bool = False  # a window past its clip's end goes on into a same-action clip, not padding
+    chain_blend: int = 8  # frames interpolated between chained clips
 
 
 @dataclass
@@ -107,6 +109,7 @@ def check_run_config(cfg: RunConfig) -> None:
         ("train.seed", t.seed, 0 <= t.seed < 2**63),
         ("data.length", d.length, 1 <= d.length <= MAX_LENGTH),
         ("data.scale", d.scale, math.isfinite(d.scale) and d.scale > 0),
+        ("data.chain_blend", d.chain_blend, 0 <= d.chain_blend <= MAX_LENGTH),
     ]:
         if not ok:
             raise MotionGenError(f"{key}={value} is out of range")

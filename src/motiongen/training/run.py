@@ -126,7 +126,8 @@ def train(
         save_checkpoint(out / "checkpoint", model, {**meta, "step": 0, "fitted": True})
         return model
     model = model.to(device)
-    batcher = ds.batcher(cfg.data.length, cfg.data.scale, cfg.data.mirror, cfg.train.seed, device, cfg.data.pad_mask)
+    d = cfg.data
+    batcher = ds.batcher(d.length, d.scale, d.mirror, cfg.train.seed, device, d.pad_mask, d.chain_clips, d.chain_blend)
     if not dist.is_initialized() or dist.get_rank() == 0:
         out.mkdir(parents=True, exist_ok=True)
     hooks = [CheckpointHook(cfg.train.ckpt_every)]
