@@ -236,6 +236,34 @@ def test_compare_refuses_rows_that_are_not_paired(tmp_path, capsys, problem, mat
     assert len(err.splitlines()) == 1 and re.search(match, err), err
 
 
+def test_compare_windowed_results_window_by_window(tmp_path, capsys):
+    from motiongen.metrics.protocol import RowResult
+
+    def rec(name, fid):
+        row = RowResult(name)
+        for f in fid:
+            row.add({"fid": f, "speed_cm": 1.0})
+        return {"name": name, "summary": row.summary(), "replications": row.values}
+
+    def windowed(path, rows):
+        info = {"data": "/a/humanact12", "evaluator": "/x/ev", "reps": 2, "seed": 0, "window": 60, "length": 120}
+        path.write_text(json.dumps({**info, "real": rec("Real data", [0, 0]), "rows": rows}))
+        return str(path)
+
+    a = windowed(tmp_path / "a.json", {"m": [rec("m", [1.0, 1.2]), rec("m", [2.0, 2.4])]})
+    b = windowed(tmp_path / "b.json", {"m": [rec("m", [1.0, 1.0]), rec("m", [1.0, 1.4])]})
+    assert main(["compare", a, b]) == 0
+    out = capsys.readouterr().out
+    assert "frames 0-60" in out and "frames 60-120" in out and "| FID ↓ | 2.2000 | 1.2000 | -1.0000 ± " in out
+    assert "Speed (cm/frame)" in out
+    assert main(["compare", a, b, "--window", "1"]) == 0 and "frames 0-60" not in capsys.readouterr().out
+    assert main(["compare", a, b, "--window", "2"]) == 1
+    assert "no window 2 (it has 2)" in capsys.readouterr().err
+    flat = _results(tmp_path / "flat", 0, [0.3, 0.2])
+    assert main(["compare", a, str(flat)]) == 1
+    assert "one file is from `evaluate --windows`" in capsys.readouterr().err
+
+
 def test_windowed_evaluation_of_long_samples(setup, generator, capsys):
     """`evaluate --windows`: consecutive windows of long samples, a table, JSON and a PNG plot."""
     tmp, data, ev, ds, motion = setup

@@ -62,6 +62,30 @@ def test_mmd():
     assert avg2 > 0.1 and seq2 > 0.1
 
 
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 30.0])  # Taylor, exp and zero paths all taken across the sweep
+def test_mmd_matches_the_formula_written_out(scale):
+    """Against PROTOCOL §5 written out in float64 for every bandwidth; passing x's own kernel sums
+    (`kxx`) and the per-class memo of the real side changes nothing."""
+    rng = np.random.default_rng(1)
+    x, y = rng.normal(size=(3, 12, 7)) * scale, (rng.normal(size=(3, 12, 7)) + 0.3) * scale
+
+    def naive(a, b):
+        k = lambda u, v, bw: np.exp(-((u[:, None] - v[None]) ** 2).sum(-1) / bw)  # noqa: E731
+        off = ~np.eye(len(a), dtype=bool)
+        return [np.sqrt(max((k(a, a, bw) + k(b, b, bw) - 2 * k(a, b, bw))[off].sum() / (len(a) * (len(a) - 1)), 0))
+                for bw in core.MMD_BANDWIDTHS]  # fmt: skip
+
+    want = np.array([naive(a, b) for a, b in zip(x, y)])
+    got = core.mmd(x, y)
+    assert np.allclose(got, want, rtol=1e-4, atol=1e-6)
+    assert np.array_equal(core.mmd(x, y, kxx=core.offdiag_kernel_sums(x, x)), got)
+    real, gen = x.reshape(6, 6, 7, 1), y.reshape(6, 6, 7, 1)  # 6 motions of 6 frames, 7 joints
+    labels, memo = np.array([0, 0, 0, 1, 1, 1]), {}
+    first = core.mmd_per_class(real, gen, labels, labels, 2, memo)
+    assert sorted(memo) == ["frames_0_3", "frames_1_3", "seq_0_3", "seq_1_3"]
+    assert core.mmd_per_class(real, gen, labels, labels, 2, memo) == first == core.mmd_per_class(real, gen, labels, labels, 2)
+
+
 def test_physical_measures_of_a_frozen_pose():
     x = np.repeat(random_motion("smpl24", 1, 0)[None], 30, axis=1)  # (1, 30, J, 3)
     sk = get_skeleton("smpl24")

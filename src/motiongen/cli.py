@@ -331,13 +331,20 @@ def _load_results(path: str) -> dict:
         raise MotionGenError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise MotionGenError(f"{path}: not a results file of `motiongen evaluate --out` ({e})") from None
-    if not isinstance(data, dict) or not isinstance(data.get("rows"), list) or not data["rows"]:
+    if not isinstance(data, dict) or not isinstance(data.get("rows"), (list, dict)) or not data["rows"]:
         raise MotionGenError(f"{path}: not a results file of `motiongen evaluate --out` (no rows)")
     return data
 
 
-def _pick_row(data: dict, name: str | None, path: str) -> dict:
+def _pick_row(data: dict, name: str | None, path: str, window: int | None = None) -> dict:
     rows = data["rows"]
+    if isinstance(rows, dict):  # `evaluate --windows`: source name -> one row per window
+        wrows = rows[list(rows)[-1]] if name is None else rows.get(name)
+        if wrows is None:
+            raise MotionGenError(f"{path}: no source {name!r} (sources: {', '.join(map(repr, rows))})")
+        if not 0 <= window < len(wrows):
+            raise MotionGenError(f"{path}: no window {window} (it has {len(wrows)})")
+        rows, name = [wrows[window]], None
     row = rows[-1] if name is None else next((r for r in rows if r.get("name") == name), None)  # default: the model
     if row is None:
         raise MotionGenError(f"{path}: no row {name!r} (rows: {', '.join(repr(r.get('name')) for r in rows)})")
@@ -350,7 +357,10 @@ def cmd_compare(args: argparse.Namespace) -> None:
     from motiongen.metrics.protocol import format_paired, paired_differences
 
     base, other = _load_results(args.base), _load_results(args.other)
-    for key in ("data", "evaluator", "reps", "seed"):
+    windowed = isinstance(base["rows"], dict)
+    if windowed != isinstance(other["rows"], dict):
+        raise MotionGenError(f"{args.other}: one file is from `evaluate --windows` and the other is not")
+    for key in ("data", "evaluator", "reps", "seed") + (("window", "length") if windowed else ()):
         a, b = base.get(key), other.get(key)
         if key in ("data", "evaluator") and a and b:
             a, b = Path(a).name, Path(b).name  # the same folder, wherever each run kept it
@@ -358,12 +368,19 @@ def cmd_compare(args: argparse.Namespace) -> None:
             raise MotionGenError(
                 f"{args.other}: {key} {b!r} differs from {args.base}'s {a!r}; the rows do not share replications"
             )
-    rb, ro = _pick_row(base, args.base_row, args.base), _pick_row(other, args.row, args.other)
-    diffs = paired_differences(rb["replications"], ro["replications"])
-    print(
-        f"{ro['name']} minus {rb['name']}, paired over {base.get('reps')} replications (*: 95% interval excludes 0)\n"
-    )
-    print(format_paired(diffs, rb["name"], ro["name"]))
+    if not windowed:
+        windows = [None]
+    elif args.window is None:
+        windows = list(range(len(next(iter(base["rows"].values())))))
+    else:
+        windows = [args.window]
+    for w in windows:
+        rb, ro = _pick_row(base, args.base_row, args.base, w), _pick_row(other, args.row, args.other, w)
+        diffs = paired_differences(rb["replications"], ro["replications"])
+        at = "" if w is None else f", frames {w * base['window']}-{(w + 1) * base['window']}"
+        print(f"{ro['name']} minus {rb['name']}{at}, paired over {base.get('reps')} replications "
+              "(*: 95% interval excludes 0)\n")  # fmt: skip
+        print(format_paired(diffs, rb["name"], ro["name"]))
 
 
 # ---- generation ----------------------------------------------------------------------------------
@@ -573,6 +590,8 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument("other", help="the results file (.json) of the row to compare")
     cp.add_argument("--base-row", help="the row of BASE by name (default: its last row)")
     cp.add_argument("--row", help="the row of OTHER by name (default: its last row)")
+    cp.add_argument("--window", type=int, help="files from `evaluate --windows`: this window only (0: the first; "
+                    "default: each window in turn)")  # fmt: skip
     cp.set_defaults(func=cmd_compare)
 
     sm = sub.add_parser("sample", help="generate motions from a trained model", epilog=MODEL_OPTIONS_HELP)

@@ -1,6 +1,6 @@
 """A disk cache of the protocol's Real data side, per replication: what `run_protocol` computes
 from the real clips alone (the real set's evaluator features, the Real data row's measures and
-confusion matrix) and the random generator's state after it, so a later run over the same data,
+confusion matrix, the real set's MMD kernel sums) and the random generator's state after it, so a later run over the same data,
 evaluator and settings skips that work and gives the same numbers, bit for bit.
 
 The key hashes everything the cached values depend on: the clips and labels, the evaluator's
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-VERSION = 1
+VERSION = 2  # 2: the real set's MMD kernel sums are stored too
 # what the cached values are computed by: the metrics, the protocol, the clip preparation, the
 # evaluator network and the skeleton's frames (physical measures)
 SOURCES = ("metrics/core.py", "metrics/protocol.py", "data/transforms.py", "models/evaluator.py",
@@ -52,7 +52,7 @@ def real_side_key(clips, labels, evaluator, skeleton, fps: float, seed: int, wit
 
 
 class RealSideCache:
-    """get(r) -> dict or None; put(r, real_feats, metrics, confusion, rng) stores replication r."""
+    """get(r) -> dict or None; put(r, real_feats, metrics, confusion, rng, mmd_sums) stores replication r."""
 
     def __init__(self, key: str, root: Path | None = None):
         root = cache_root() if root is None else root
@@ -72,11 +72,12 @@ class RealSideCache:
                     "metrics": dict(zip(keys, map(float, z["metric_values"]))),
                     "confusion": z["confusion"],
                     "rng_state": json.loads(str(z["rng_state"])),
+                    "mmd_sums": {k[4:]: z[k] for k in z.files if k.startswith("mmd_")},
                 }
         except (OSError, ValueError, KeyError, TypeError):
             return None  # recompute; a later put replaces it
 
-    def put(self, r: int, real_feats, metrics: dict, confusion, rng: np.random.Generator) -> None:
+    def put(self, r: int, real_feats, metrics: dict, confusion, rng: np.random.Generator, mmd_sums=None) -> None:
         if self.folder is None:
             return
         try:
@@ -85,7 +86,8 @@ class RealSideCache:
             with os.fdopen(fd, "wb") as f:
                 np.savez(f, real_feats=real_feats, metric_names=json.dumps(list(metrics)),
                          metric_values=np.array(list(metrics.values()), dtype=np.float64), confusion=confusion,
-                         rng_state=json.dumps(rng.bit_generator.state))  # fmt: skip
+                         rng_state=json.dumps(rng.bit_generator.state),
+                         **{f"mmd_{k}": v for k, v in (mmd_sums or {}).items()})  # fmt: skip
             os.replace(tmp, self._file(r))
         except OSError:
             pass  # a read-only or full cache folder only costs the time it would have saved

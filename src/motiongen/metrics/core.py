@@ -78,11 +78,22 @@ def multimodality(
 MMD_BANDWIDTHS = tuple(10.0**k for k in range(-4, 10))  # PROTOCOL §5: 14 values
 
 
-def mmd(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, ...] = MMD_BANDWIDTHS) -> np.ndarray:
+def mmd(
+    x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, ...] = MMD_BANDWIDTHS, kxx: np.ndarray | None = None
+) -> np.ndarray:
     """Unbiased MMD for a batch of set pairs: x, y (..., m, D) -> (..., len(bandwidths)).
 
     MMD^2 = sum_{i != j} [k(x_i,x_j) + k(y_i,y_j) - 2 k(x_i,y_j)] / (m (m - 1)), k = exp(-|x-y|^2/b).
+    `kxx`, x's own sums (`offdiag_kernel_sums(x, x)`), can be passed when x is reused.
     """
+    m = x.shape[-2]
+    kxx = offdiag_kernel_sums(x, x, bandwidths) if kxx is None else kxx
+    k = kxx + offdiag_kernel_sums(y, y, bandwidths) - 2 * offdiag_kernel_sums(x, y, bandwidths)
+    return np.sqrt(np.maximum(k / (m * (m - 1)), 0))
+
+
+def offdiag_kernel_sums(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, ...] = MMD_BANDWIDTHS) -> np.ndarray:
+    """sum_{i != j} exp(-|x_i - y_j|^2 / b) per set pair and bandwidth: x, y (..., m, D) -> (..., len(bandwidths)), float64."""
     x = torch.as_tensor(x, dtype=torch.float64)
     y = torch.as_tensor(y, dtype=torch.float64)
     batch, m = x.shape[:-2], x.shape[-2]
@@ -90,39 +101,40 @@ def mmd(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, ...] = MMD_BANDWI
     out = torch.empty(len(x), len(bandwidths), dtype=torch.float64)
     step = max(1, (1 << 16) // (m * m))  # set pairs per chunk: the kernels of a chunk stay in cache (fastest here)
     for i in range(0, len(x), step):
-        out[i : i + step] = _mmd2_chunk(x[i : i + step], y[i : i + step], bandwidths)
-    return out.clamp_min(0).sqrt().reshape(*batch, len(bandwidths)).numpy()
+        out[i : i + step] = _offdiag_sums_chunk(x[i : i + step], y[i : i + step], bandwidths)
+    return out.reshape(*batch, len(bandwidths)).numpy()
 
 
-def _mmd2_chunk(x: torch.Tensor, y: torch.Tensor, bandwidths: tuple[float, ...]) -> torch.Tensor:
-    """MMD^2 (n, len(bandwidths)) for n set pairs x, y (n, m, D).
+def _offdiag_sums_chunk(x: torch.Tensor, y: torch.Tensor, bandwidths: tuple[float, ...]) -> torch.Tensor:
+    """(n, len(bandwidths)) off-diagonal kernel sums for n set pairs x, y (n, m, D).
 
-    S_b = sum_ij exp(-d_ij / b) over the three kernel matrices, with the i == j terms removed
-    analytically. Where every d/b < 1e-2 a 4th-order Taylor series in exact float64 moments of d
-    stands in for exp (relative error < 1e-10); where every off-diagonal d/b > 80 the off-diagonal
-    terms are below 1e-34 and taken as 0; elsewhere kernels are computed in float32 (sums in
-    float64) -- exp over m^2 pairs per frame is the protocol's hot spot.
+    Where every d/b < 1e-2, the whole matrix's sum by a 4th-order Taylor series in exact float64
+    moments of d (relative error < 1e-10), less its exact diagonal; where every off-diagonal d/b >
+    80 the off-diagonal terms are below 1e-34 and taken as 0; elsewhere kernels are computed in
+    float32 into one reused buffer, the diagonal zeroed, and summed in float64. Exp over m^2 pairs
+    per frame is the protocol's hot spot.
     """
     m = x.shape[-2]
-    d = torch.stack([_sq_dist(x, x), _sq_dist(y, y), _sq_dist(x, y)])  # (3, n, m, m) float64
-    diag_xy = torch.diagonal(d[2], dim1=-2, dim2=-1)  # (n, m)
-    eye = torch.eye(m, dtype=torch.bool)
-    d_min, d_max = float(d.masked_fill(eye, math.inf).amin()), float(d.amax())
-    d2 = d * d
-    moments = [t.sum((-1, -2)) for t in (d, d2, d2 * d, d2 * d2)]  # sum of d^p, p = 1..4: (3, n) each
-    d32 = d.float()
-    sign = torch.tensor([1.0, 1.0, -2.0], dtype=torch.float64)[:, None]
-    out = []
+    d = _sq_dist(x, y)  # (n, m, m) float64
+    diag = torch.diagonal(d, dim1=-2, dim2=-1)  # (n, m)
+    d_min, d_max = float(d.masked_fill(torch.eye(m, dtype=torch.bool), math.inf).amin()), float(d.amax())
+    moments, d32, buf, out = None, None, None, []
     for b in bandwidths:
-        diag = 2 * m - 2 * torch.exp(-diag_xy / b).sum(-1)  # the i == j terms of xx, yy, -2 xy
         if d_min / b > 80:
-            out.append(torch.zeros(len(diag), dtype=torch.float64))
-            continue
-        if d_max / b < 1e-2:
+            out.append(torch.zeros(len(d), dtype=torch.float64))
+        elif d_max / b < 1e-2:
+            if moments is None:
+                d2 = d * d
+                moments = [t.sum((-1, -2)) for t in (d, d2, d2 * d, d2 * d2)]  # sum of d^p, p = 1..4: (n,) each
             k = m * m + sum((-1) ** p * moments[p - 1] / (math.factorial(p) * b**p) for p in range(1, 5))
+            out.append(k - torch.exp(-diag / b).sum(-1))
         else:
-            k = torch.exp(d32 * (-1.0 / b)).sum((-1, -2), dtype=torch.float64)  # (3, n)
-        out.append(((k * sign).sum(0) - diag) / (m * (m - 1)))
+            if d32 is None:
+                d32 = d.float()
+                buf = torch.empty_like(d32)
+            torch.mul(d32, -1.0 / b, out=buf).exp_()
+            buf.diagonal(dim1=-2, dim2=-1).zero_()  # before summing: a float32 sum would lose small terms beside 1s
+            out.append(buf.sum((-1, -2), dtype=torch.float64))
     return torch.stack(out, -1)
 
 
@@ -133,11 +145,14 @@ def _sq_dist(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def mmd_per_class(
-    real: np.ndarray, gen: np.ndarray, real_labels: np.ndarray, gen_labels: np.ndarray, num_classes: int
-) -> tuple[float, float]:
+    real: np.ndarray, gen: np.ndarray, real_labels: np.ndarray, gen_labels: np.ndarray, num_classes: int,
+    real_sums: dict | None = None,
+) -> tuple[float, float]:  # fmt: skip
     """(MMD_avg, MMD_seq) of PROTOCOL §5 for motions (N, T, J, 3) grouped by class: per class the
     largest over the bandwidth sweep, then the mean over classes. Per class both sets are cut to
-    the smaller size."""
+    the smaller size. `real_sums`, a dict kept with one real set, holds the real side's kernel
+    sums per (class, size) across calls (it is filled as they are computed): a third of the work."""
+    real_sums = {} if real_sums is None else real_sums
     avg, seq = [], []
     for c in range(num_classes):
         xr, xg = real[real_labels == c], gen[gen_labels == c]
@@ -145,9 +160,13 @@ def mmd_per_class(
         if m < 2:
             continue
         xr, xg = xr[:m].reshape(m, xr.shape[1], -1), xg[:m].reshape(m, xg.shape[1], -1)
-        per_frame = mmd(xr.transpose(1, 0, 2), xg.transpose(1, 0, 2))  # (T, bandwidths)
-        avg.append(per_frame.mean(0).max())
-        seq.append(mmd(xr.reshape(m, -1), xg.reshape(m, -1)).max())
+        frames_r, frames_g = xr.transpose(1, 0, 2), xg.transpose(1, 0, 2)  # (T, m, D): the sets of frame-t poses
+        key = f"{c}_{m}"
+        if f"frames_{key}" not in real_sums:
+            real_sums[f"frames_{key}"] = offdiag_kernel_sums(frames_r, frames_r)
+            real_sums[f"seq_{key}"] = offdiag_kernel_sums(xr.reshape(1, m, -1), xr.reshape(1, m, -1))[0]
+        avg.append(mmd(frames_r, frames_g, kxx=real_sums[f"frames_{key}"]).mean(0).max())
+        seq.append(mmd(xr.reshape(m, -1), xg.reshape(m, -1), kxx=real_sums[f"seq_{key}"]).max())
     return float(np.mean(avg)), float(np.mean(seq))
 
 

@@ -133,7 +133,7 @@ def paired_differences(base: dict[str, list[float]], other: dict[str, list[float
 
 def format_paired(diffs: dict[str, dict], base_name: str, other_name: str) -> str:
     """The paired table; * marks a difference whose 95% interval excludes 0."""
-    heads = dict(COLUMNS)
+    heads = dict(COLUMNS) | {"speed_cm": "Speed (cm/frame) →"}  # the windowed evaluation's extra column
     head = f"| Metric | {base_name} | {other_name} | difference (95%) | lower / tied / higher in |"
     lines = [head, "|---|---|---|---|---|"]
     for k, d in diffs.items():
@@ -155,32 +155,42 @@ def physical_measures(motion: np.ndarray, skeleton: Skeleton, scale: float, fps:
     }
 
 
+@dataclass
+class RealSide:
+    """One replication's real set, as every row of it is scored against: the prepared motions
+    (N, L, J, 3), their labels and evaluator features, and the real set's own MMD kernel sums
+    (`core.mmd_per_class`'s `real_sums`), filled by the first row that needs them."""
+
+    motion: np.ndarray
+    labels: np.ndarray
+    feats: np.ndarray
+    mmd_sums: dict = field(default_factory=dict)
+
+
 def _set_metrics(
-    feats: np.ndarray, conf: np.ndarray, labels: np.ndarray, motion: np.ndarray,
-    real_feats: np.ndarray, real_motion: np.ndarray, real_labels: np.ndarray,
-    C: int, rng: np.random.Generator, with_mmd: bool,
+    feats: np.ndarray, conf: np.ndarray, labels: np.ndarray, motion: np.ndarray, real: RealSide, C: int,
+    rng: np.random.Generator, with_mmd: bool,
 ) -> dict[str, float]:  # fmt: skip
     out = {
-        "fid": core.fid(real_feats, feats),
+        "fid": core.fid(real.feats, feats),
         "accuracy": core.accuracy(conf),
         "diversity": core.diversity(feats, rng),
         "multimodality": core.multimodality(feats, labels, C, rng),
     }
     if with_mmd:
-        out["mmd_avg"], out["mmd_seq"] = core.mmd_per_class(real_motion, motion, real_labels, labels, C)
+        out["mmd_avg"], out["mmd_seq"] = core.mmd_per_class(real.motion, motion, real.labels, labels, C, real.mmd_sums)
     return out
 
 
 def score_set(
-    motion: np.ndarray, labels: np.ndarray, real: np.ndarray, real_feats: np.ndarray, real_labels: np.ndarray,
-    evaluator: LoadedEvaluator, num_classes: int, skeleton: Skeleton, fps: float, rng: np.random.Generator,
-    with_mmd: bool,
+    motion: np.ndarray, labels: np.ndarray, real: RealSide, evaluator: LoadedEvaluator, num_classes: int,
+    skeleton: Skeleton, fps: float, rng: np.random.Generator, with_mmd: bool,
 ) -> tuple[dict[str, float], np.ndarray]:  # fmt: skip
     """Every measure of one prepared set (N, L, J, 3) against one replication's real set, and its
     confusion matrix: the protocol's per-row work, shared by `run_protocol` and the windowed evaluation."""
     feats, logits = evaluator.net.embed(motion)
     conf = core.confusion_matrix(logits, labels, num_classes)
-    m = _set_metrics(feats, conf, labels, motion, real_feats, real, real_labels, num_classes, rng, with_mmd)
+    m = _set_metrics(feats, conf, labels, motion, real, num_classes, rng, with_mmd)
     return {**m, **physical_measures(motion, skeleton, evaluator.scale, fps)}, conf
 
 
@@ -214,28 +224,26 @@ def run_protocol(
     bar = tqdm(total=reps * (1 + len(sources)), desc="evaluate", disable=not progress, dynamic_ncols=True)
     for r in range(reps):
         rng = np.random.default_rng(seed + r)
-        real = prepare_batch(clips, L, rng, scale, root)
+        motion = prepare_batch(clips, L, rng, scale, root)
         hit = cache.get(r) if cache is not None else None
-        if hit is not None:  # the same features, row and random state as computing them again
-            real_feats = hit["real_feats"]
+        if hit is not None:  # the same features, row, kernel sums and random state as computing them again
+            real = RealSide(motion, labels, hit["real_feats"], hit["mmd_sums"])
             rows[0].add(hit["metrics"], hit["confusion"])
             rng.bit_generator.state = hit["rng_state"]
         else:
-            real_feats, _ = evaluator.net.embed(real)
+            real = RealSide(motion, labels, evaluator.net.embed(motion)[0])
             gt = prepare_batch(clips, L, rng, scale, root)  # the second, independently windowed pass
-            metrics, conf = score_set(gt, labels, real, real_feats, labels, evaluator, num_classes, skeleton, fps,
-                                      rng, with_mmd)  # fmt: skip
+            metrics, conf = score_set(gt, labels, real, evaluator, num_classes, skeleton, fps, rng, with_mmd)
             rows[0].add(metrics, conf)
             if cache is not None:
-                cache.put(r, real_feats, metrics, conf, rng)
+                cache.put(r, real.feats, metrics, conf, rng, real.mmd_sums)
         bar.update(1)
         for src, row in zip(sources, rows[1:]):
             motions, gen_labels = src.draw(counts, L, rng)
             gen = prepare_batch(motions, L, rng, scale, root)
             if not np.isfinite(gen).all():
                 raise MotionGenError(f"{src.name}: generated motions contain NaN or Inf")
-            row.add(*score_set(gen, gen_labels, real, real_feats, labels, evaluator, num_classes, skeleton, fps, rng,
-                               with_mmd))  # fmt: skip
+            row.add(*score_set(gen, gen_labels, real, evaluator, num_classes, skeleton, fps, rng, with_mmd))
             bar.update(1)
     bar.close()
     return rows

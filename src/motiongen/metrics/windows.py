@@ -27,7 +27,7 @@ from motiongen.data.transforms import prepare_batch
 from motiongen.errors import MotionGenError
 from motiongen.metrics import core
 from motiongen.metrics.evaluator import LoadedEvaluator
-from motiongen.metrics.protocol import COLUMNS, RowResult, score_set
+from motiongen.metrics.protocol import COLUMNS, RealSide, RowResult, score_set
 
 Sampler = Callable[[np.ndarray, int, int], np.ndarray]  # (labels, length, seed) -> (N, length, J, 3)
 
@@ -41,9 +41,9 @@ class WindowedRows:
     fps: float = 20.0
 
 
-def _window_metrics(seg, labels, real, real_feats, real_labels, ev, C, rng, ds, with_mmd):
+def _window_metrics(seg, labels, real: RealSide, ev, C, rng, ds, with_mmd):
     """The protocol's measures of one window (`score_set`), and the mean joint speed in cm/frame."""
-    m, conf = score_set(seg, labels, real, real_feats, real_labels, ev, C, ds.skeleton, ds.fps, rng, with_mmd)
+    m, conf = score_set(seg, labels, real, ev, C, ds.skeleton, ds.fps, rng, with_mmd)
     m["speed_cm"] = 100 * core.joint_speed(seg / ev.scale * ds.skeleton.metres_per_unit)
     return m, conf
 
@@ -75,10 +75,10 @@ def evaluate_windows(
     bar = tqdm(total=reps * (1 + len(sources)), desc="evaluate windows", disable=not progress, dynamic_ncols=True)
     for r in range(reps):
         rng = np.random.default_rng(seed + r)
-        real = prepare_batch(ds.clips, L, rng, ev.scale, root)
-        real_feats, _ = ev.net.embed(real)
+        motion = prepare_batch(ds.clips, L, rng, ev.scale, root)
+        real = RealSide(motion, ds.actions, ev.net.embed(motion)[0])
         gt = prepare_batch(ds.clips, L, rng, ev.scale, root)
-        m, conf = _window_metrics(gt, ds.actions, real, real_feats, ds.actions, ev, C, rng, ds, with_mmd)
+        m, conf = _window_metrics(gt, ds.actions, real, ev, C, rng, ds, with_mmd)
         out.real.add(m, conf)
         bar.update(1)
         labels = np.repeat(np.arange(C), counts)
@@ -89,7 +89,7 @@ def evaluate_windows(
             for w in range(n_win):
                 segs = list(motion[:, w * window : (w + 1) * window])
                 seg = prepare_batch(segs, L, rng, ev.scale, root)
-                m, conf = _window_metrics(seg, labels, real, real_feats, ds.actions, ev, C, rng, ds, with_mmd)
+                m, conf = _window_metrics(seg, labels, real, ev, C, rng, ds, with_mmd)
                 out.rows[name][w].add(m, conf)
             bar.update(1)
     bar.close()
