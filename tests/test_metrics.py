@@ -83,7 +83,11 @@ def test_mmd_matches_the_formula_written_out(scale):
     labels, memo = np.array([0, 0, 0, 1, 1, 1]), {}
     first = core.mmd_per_class(real, gen, labels, labels, 2, memo)
     assert sorted(memo) == ["frames_0_3", "frames_1_3", "seq_0_3", "seq_1_3"]
-    assert core.mmd_per_class(real, gen, labels, labels, 2, memo) == first == core.mmd_per_class(real, gen, labels, labels, 2)
+    assert (
+        core.mmd_per_class(real, gen, labels, labels, 2, memo)
+        == first
+        == core.mmd_per_class(real, gen, labels, labels, 2)
+    )
 
 
 def test_physical_measures_of_a_frozen_pose():

@@ -9,7 +9,7 @@ import torch
 from motiongen.data.transforms import crop_or_pad, mirror, root_offset
 from motiongen.skeleton import Skeleton
 
-CHAIN_CANDIDATES = 4  # a chained clip is followed by one of the this many same-action clips whose start is nearest
+CHAIN_CANDIDATES = 4  # a chained clip goes on into one of this many same-action clips: those whose start is nearest
 
 
 def chain_successors(
@@ -18,9 +18,8 @@ def chain_successors(
     """For each clip, the indices of the k clips of its action (itself included) whose first body
     pose (root-centred) is nearest its last one: the motion-graph rule (Kovar et al. 2002) for which
     clips can follow it with the least blending."""
-    body = lambda f: (f - f[root]).ravel()  # noqa: E731
-    starts = np.stack([body(c[0]) for c in clips])
-    ends = np.stack([body(c[-1]) for c in clips])
+    starts = np.stack([(c[0] - c[0, root]).ravel() for c in clips])
+    ends = np.stack([(c[-1] - c[-1, root]).ravel() for c in clips])
     out = []
     for i in range(len(clips)):
         same = np.flatnonzero(actions == actions[i])
