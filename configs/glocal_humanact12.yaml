@@ -1,7 +1,7 @@
 # The shipped GlocalNet on HumanAct12 (`--checkpoint glocal_humanact12`; Battan et al. 2021):
 # GloGen (key poses every 5 frames, a conditional VAE) trained alone on real keys, then LocGen
-# (the frames between keys) alone on real keys, then both end to end. 81-frame windows, padding
-# past a clip's end masked out of the loss. One command:
+# (the frames between keys) alone on real keys, then both end to end. 81-frame windows that run
+# on past a clip's end into clips of the same action (run 4, docs/experiments.md). One command:
 #   motiongen train --config configs/glocal_humanact12.yaml
 # Each phase's wall time here is in its comment (1 process x 2 threads).
 data:
@@ -9,13 +9,16 @@ data:
   length: 81
   scale: 1.0
   pad_mask: true
+  chain_clips: true  # run 4: windows run on into same-action clips (docs/experiments.md)
+  chain_blend: 8
 model:
   name: glocal
   key_every: 5
   hidden: 128
   latent: 32
   local_hidden: 256
-  kl_weight: 1.0e-2  # run 2 (docs/experiments.md); run 1 had 1e-3
+  local_latent: 16  # run 4: LocGen as a conditional VAE (its latent collapsed: KL 2e-8)
+  kl_weight: 1.0e-2  # run 2 (docs/experiments.md); run 1 had 1e-3; LocGen's KL too
   initial_kl_weight: 1.0e-2
   own_prediction_ratio: 0.5
 train:
@@ -29,12 +32,12 @@ train:
   threads: 2
   out_dir: runs/glocal_humanact12
 phases:
-  - name: global  # 9.9 min here
+  - name: global  # 37.2 min here
     model: {stage: global}
-    train: {steps: 5000, seed: 0}
-  - name: local  # 1.3 min
+    train: {steps: 14000, seed: 0}
+  - name: local  # 3.7 min
     model: {stage: local}
-    train: {steps: 2000, seed: 1}
-  - name: joint  # 6.5 min; the shipped weights
+    train: {steps: 3000, seed: 1}
+  - name: joint  # 16.1 min; the shipped weights
     model: {stage: joint}
-    train: {steps: 2500, lr: 3.0e-4, seed: 2}
+    train: {steps: 5000, lr: 3.0e-4, seed: 2}

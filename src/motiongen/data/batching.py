@@ -69,7 +69,7 @@ class WindowBatcher:
         self.successors = chain_successors(self.clips, actions, skeleton.root) if chain_clips else None
         self.up = np.asarray(skeleton.up, dtype=np.float64)
 
-    def _chained(self, i: int, rng: np.random.Generator) -> np.ndarray:
+    def chained_window(self, i: int, rng: np.random.Generator) -> np.ndarray:
         """A window of clip i from the start crop_or_pad would take, run on through chained clips."""
         clip = self.clips[i]
         start = int(rng.integers(0, max(len(clip) - self.length, 0) + 1))
@@ -84,7 +84,7 @@ class WindowBatcher:
         index = rng.integers(0, len(self.clips), batch_size)
         windows = []
         for i in index:
-            w = self._chained(i, rng) if self.successors else crop_or_pad(self.clips[i], self.length, rng)
+            w = self.chained_window(i, rng) if self.successors else crop_or_pad(self.clips[i], self.length, rng)
             w = root_offset(w, self.skeleton.root)
             if self.mirror_prob and rng.random() < self.mirror_prob:
                 w = mirror(w, self.skeleton)
