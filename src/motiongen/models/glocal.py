@@ -18,14 +18,15 @@ about where the body is, only how it moved: long samples do not drift out of the
 
 Loss (the paper's): l1 * L_J + l2 * L_MF, L_J = mean_t ||X_t - X^_t||_2 over the pose vector,
 L_MF = mean_t ||V_t - V^_t||_2 over the motion flow V_t = X_{t+1} - X_t, on the keys for GloGen
-and on the dense frames for LocGen, plus the VAE's KL terms (what keeps samples from one start
-diverse; LocGen's KL weighs `kl_weight` too). `stage` picks what a training phase optimises: "global" (GloGen on real keys), "local"
-(LocGen on real keys) or "joint" (both end to end: LocGen on GloGen's reconstructed keys).
+and on the dense frames for LocGen, plus the VAEs' KL terms (what keeps samples from one start
+diverse; LocGen's, if it has a latent, weighs `kl_weight` too). `stage` picks what a training
+phase optimises: "global" (GloGen on real keys), "local" (LocGen on real keys) or "joint" (both
+end to end: LocGen on GloGen's reconstructed keys).
 
 Windows padded past a clip's end are masked (`data.pad_mask: true`): the model never learns that
 motion stops where a clip does. With `data.chain_clips: true` windows instead run on into other
-clips of the same action (`data.batching`), so GloGen learns what follows an action's end. Sampling costs T/k recurrent steps and one batched MLP call: linear
-in T, any T >= 1.
+clips of the same action (`data.batching`), so GloGen learns what follows an action's end.
+Sampling costs T/k recurrent steps and one batched MLP call: linear in T, any T >= 1.
 """
 
 from __future__ import annotations
