@@ -39,6 +39,7 @@ COLUMNS = [
     ("jitter", "Jitter (m/s³) ↓"),
     ("penetration_cm", "Penetration (cm) ↓"),
 ]
+SPEED_COLUMN = ("speed_cm", "Speed (cm/frame) →")  # the windowed evaluation's extra column (metrics.windows)
 
 
 class Source(Protocol):
@@ -133,7 +134,7 @@ def paired_differences(base: dict[str, list[float]], other: dict[str, list[float
 
 def format_paired(diffs: dict[str, dict], base_name: str, other_name: str) -> str:
     """The paired table; * marks a difference whose 95% interval excludes 0."""
-    heads = dict(COLUMNS) | {"speed_cm": "Speed (cm/frame) →"}  # the windowed evaluation's extra column
+    heads = dict(COLUMNS + [SPEED_COLUMN])
     head = f"| Metric | {base_name} | {other_name} | difference (95%) | lower / tied / higher in |"
     lines = [head, "|---|---|---|---|---|"]
     for k, d in diffs.items():

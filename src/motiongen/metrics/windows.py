@@ -27,7 +27,7 @@ from motiongen.data.transforms import prepare_batch
 from motiongen.errors import MotionGenError
 from motiongen.metrics import core
 from motiongen.metrics.evaluator import LoadedEvaluator
-from motiongen.metrics.protocol import COLUMNS, RealSide, RowResult, score_set
+from motiongen.metrics.protocol import COLUMNS, SPEED_COLUMN, RealSide, RowResult, score_set
 
 Sampler = Callable[[np.ndarray, int, int], np.ndarray]  # (labels, length, seed) -> (N, length, J, 3)
 
@@ -96,7 +96,7 @@ def evaluate_windows(
     return out
 
 
-WINDOW_COLUMNS = COLUMNS + [("speed_cm", "Speed (cm/frame) →")]
+WINDOW_COLUMNS = COLUMNS + [SPEED_COLUMN]
 
 
 def format_windows(res: WindowedRows, title: str = "") -> str:

@@ -262,7 +262,7 @@ class GlocalNet(MotionGenerator):
             "eps0": torch.randn(batch, Z, generator=generator),
         }
         if self.local_post is not None:
-            noise["eps_local"] = torch.randn(batch, max(N - 1, 0), self.config.local_latent, generator=generator)
+            noise["eps_local"] = torch.randn(batch, N - 1, self.config.local_latent, generator=generator)
         return noise
 
     def _refreshed_states(self, prevs: list[torch.Tensor], zs: list[torch.Tensor], a: torch.Tensor):
