@@ -132,7 +132,10 @@ def _offdiag_sums_chunk(x: torch.Tensor, y: torch.Tensor, bandwidths: tuple[floa
             if d32 is None:
                 d32 = d.float()
                 buf = torch.empty_like(d32)
-            torch.mul(d32, -1.0 / b, out=buf).exp_()
+            # exponents clamped at -87: float32 exp takes a slow path (16 ns against 0.3 ns per
+            # element here) wherever its result is below the normal range; such a kernel, < 1.7e-38,
+            # changes no MMD that can be the largest
+            torch.mul(d32, -1.0 / b, out=buf).clamp_(min=-87.0).exp_()
             buf.diagonal(dim1=-2, dim2=-1).zero_()  # before summing: a float32 sum would lose small terms beside 1s
             out.append(buf.sum((-1, -2), dtype=torch.float64))
     return torch.stack(out, -1)
