@@ -27,7 +27,8 @@ def prepare_clip(
     clip: np.ndarray, length: int, rng: np.random.Generator, scale: float = 1.0, root: int = 0
 ) -> np.ndarray:
     """PROTOCOL §2: scale (CMU: 1/20), crop or pad to `length`, then root offset. (T, J, 3) -> (L, J, 3)."""
-    return root_offset(crop_or_pad(clip * scale, length, rng), root)
+    x = crop_or_pad(clip, length, rng)
+    return root_offset(x * scale if scale != 1 else x, root)  # scaled after the crop: the same values, less work
 
 
 def prepare_batch(

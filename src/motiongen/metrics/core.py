@@ -99,46 +99,45 @@ def offdiag_kernel_sums(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, .
     batch, m = x.shape[:-2], x.shape[-2]
     x, y = x.reshape(-1, m, x.shape[-1]), y.reshape(-1, m, y.shape[-1])
     out = torch.empty(len(x), len(bandwidths), dtype=torch.float64)
-    step = max(1, (1 << 16) // (m * m))  # set pairs per chunk: the kernels of a chunk stay in cache (fastest here)
+    step = max(1, (1 << 18) // (m * m))  # set pairs per chunk: 2^18 kernels (1 MB) stay in cache (fastest here)
     for i in range(0, len(x), step):
         out[i : i + step] = _offdiag_sums_chunk(x[i : i + step], y[i : i + step], bandwidths)
     return out.reshape(*batch, len(bandwidths)).numpy()
 
 
 def _offdiag_sums_chunk(x: torch.Tensor, y: torch.Tensor, bandwidths: tuple[float, ...]) -> torch.Tensor:
-    """(n, len(bandwidths)) off-diagonal kernel sums for n set pairs x, y (n, m, D).
+    """(n, len(bandwidths)) off-diagonal kernel sums for n set pairs x, y (n, m, D), in float64.
 
-    Where every d/b < 1e-2, the whole matrix's sum by a 4th-order Taylor series in exact float64
-    moments of d (relative error < 1e-10), less its exact diagonal; where every off-diagonal d/b >
-    80 the off-diagonal terms are below 1e-34 and taken as 0; elsewhere kernels are computed in
-    float32 into one reused buffer, the diagonal zeroed, and summed in float64. Exp over m^2 pairs
-    per frame is the protocol's hot spot.
+    Where every d/b < 1e-2, the whole matrix's sum by a 4th-order Taylor series in exact moments
+    of d (relative error < 1e-10), less its exact diagonal: all such bandwidths in one product;
+    where every off-diagonal d/b > 80 the off-diagonal terms are below 1e-34 and taken as 0;
+    elsewhere the kernels go into one reused buffer, the diagonal zeroed, and summed. Exp over
+    m^2 pairs per frame is the protocol's hot spot.
     """
     m = x.shape[-2]
-    d = _sq_dist(x, y)  # (n, m, m) float64
+    d = _sq_dist(x, y)  # (n, m, m)
     diag = torch.diagonal(d, dim1=-2, dim2=-1)  # (n, m)
     d_min, d_max = float(d.masked_fill(torch.eye(m, dtype=torch.bool), math.inf).amin()), float(d.amax())
-    moments, d32, buf, out = None, None, None, []
-    for b in bandwidths:
-        if d_min / b > 80:
-            out.append(torch.zeros(len(d), dtype=torch.float64))
-        elif d_max / b < 1e-2:
-            if moments is None:
-                d2 = d * d
-                moments = [t.sum((-1, -2)) for t in (d, d2, d2 * d, d2 * d2)]  # sum of d^p, p = 1..4: (n,) each
-            k = m * m + sum((-1) ** p * moments[p - 1] / (math.factorial(p) * b**p) for p in range(1, 5))
-            out.append(k - torch.exp(-diag / b).sum(-1))
-        else:
-            if d32 is None:
-                d32 = d.float()
-                buf = torch.empty_like(d32)
-            # exponents clamped at -87: float32 exp takes a slow path (16 ns against 0.3 ns per
-            # element here) wherever its result is below the normal range; such a kernel, < 1.7e-38,
-            # changes no MMD that can be the largest
-            torch.mul(d32, -1.0 / b, out=buf).clamp_(min=-87.0).exp_()
-            buf.diagonal(dim1=-2, dim2=-1).zero_()  # before summing: a float32 sum would lose small terms beside 1s
-            out.append(buf.sum((-1, -2), dtype=torch.float64))
-    return torch.stack(out, -1)
+    out = torch.zeros(len(d), len(bandwidths), dtype=torch.float64)
+    taylor = [i for i, b in enumerate(bandwidths) if d_max / b < 1e-2]
+    if taylor:
+        d2 = d * d
+        moments = torch.stack([t.sum((-1, -2)) for t in (d, d2, d2 * d, d2 * d2)], -1)  # sum of d^p, p = 1..4: (n, 4)
+        bw = torch.tensor([bandwidths[i] for i in taylor], dtype=torch.float64)
+        p = torch.arange(1, 5, dtype=torch.float64)
+        coef = (-1.0) ** p / (torch.tensor([1.0, 2.0, 6.0, 24.0]) * bw[:, None] ** p)  # (-1)^p / (p! b^p): (nt, 4)
+        out[:, taylor] = m * m + moments @ coef.T - torch.exp(-diag[:, :, None] / bw).sum(1)
+    buf = None
+    for i, b in enumerate(bandwidths):
+        if d_min / b > 80 or i in taylor:
+            continue
+        buf = torch.empty_like(d) if buf is None else buf
+        # exponents clamped at -700: exp takes a slow path (50x here) wherever its result is below
+        # the normal range; such a kernel, < 1e-304, changes no MMD that can be the largest
+        torch.mul(d, -1.0 / b, out=buf).clamp_(min=-700.0).exp_()
+        buf.diagonal(dim1=-2, dim2=-1).zero_()
+        out[:, i] = buf.sum((-1, -2))
+    return out
 
 
 def _sq_dist(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
@@ -176,12 +175,21 @@ def mmd_per_class(
 # ---- physical plausibility (PROTOCOL §6), positions in metres with z up ---------------------------
 
 
+def _blocks(n: int, size: int = 64):
+    """Slices of at most `size` motions: a measure's temporaries per block stay in cache and below
+    the allocator's mmap threshold (one pass over a whole 40 MB set costs 2-5x more)."""
+    return (slice(i, i + size) for i in range(0, n, size))
+
+
 def bone_length_std(motion: np.ndarray, parents: list[int] | tuple[int, ...]) -> float:
     """Per bone, the std of its length over each motion, averaged over bones and motions. (N, T, J, 3)."""
     child = [j for j, p in enumerate(parents) if p >= 0]
     par = [parents[j] for j in child]
-    lengths = np.linalg.norm(motion[:, :, child] - motion[:, :, par], axis=-1)  # (N, T, B)
-    return float(lengths.std(axis=1).mean())
+    total = 0.0
+    for b in _blocks(len(motion)):
+        v = motion[b][:, :, child] - motion[b][:, :, par]
+        total += np.sqrt(np.einsum("ntbi,ntbi->nbt", v, v)).std(axis=-1).sum()  # (n, B) stds
+    return float(total / max(len(motion) * len(child), 1))
 
 
 def joint_speed(motion: np.ndarray) -> float:
@@ -193,10 +201,14 @@ def joint_speed(motion: np.ndarray) -> float:
 
 def jitter(motion: np.ndarray, fps: float) -> float:
     """Mean norm of the third finite difference of positions (m/s^3). (N, T, J, 3)."""
-    if motion.shape[1] < 4:
+    N, T, J = motion.shape[:3]
+    if T < 4:
         return 0.0
-    d3 = np.diff(motion, n=3, axis=1) * fps**3
-    return float(np.linalg.norm(d3, axis=-1).mean())
+    total = 0.0
+    for b in _blocks(N):
+        d3 = np.diff(motion[b], n=3, axis=1)
+        total += np.sqrt(np.einsum("ntji,ntji->ntj", d3, d3)).sum()
+    return float(total / max(N * (T - 3) * J, 1) * fps**3)
 
 
 def foot_skating(motion: np.ndarray, feet: list[int] | tuple[int, ...], fps: float, contact: float = 0.05) -> float:

@@ -147,7 +147,9 @@ def format_paired(diffs: dict[str, dict], base_name: str, other_name: str) -> st
 
 def physical_measures(motion: np.ndarray, skeleton: Skeleton, scale: float, fps: float) -> dict[str, float]:
     """PROTOCOL §6 on prepared motions (N, L, J, 3) in evaluator units: converted to metres, z up."""
-    x = to_z_up(motion / scale * skeleton.metres_per_unit, skeleton)
+    if scale != 1 or skeleton.metres_per_unit != 1:  # (skipped where it changes nothing: a pass over the set)
+        motion = motion / scale * skeleton.metres_per_unit
+    x = to_z_up(motion, skeleton)
     return {
         "bone_std_cm": 100 * core.bone_length_std(x, skeleton.parents),
         "foot_skate": core.foot_skating(x, skeleton.foot_joints, fps),

@@ -301,9 +301,15 @@ def to_z_up(x: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     h = ref - ref.dot(u) * u
     h /= np.linalg.norm(h)
     f = np.cross(u, h)
-    x = np.asarray(x, dtype=np.float64)
+    r = np.stack([h, f, u], axis=1)  # new coordinates = x @ r
+    x = np.asarray(x)
+    if np.isin(r, (-1.0, 0.0, 1.0)).all():  # an axis-aligned up (every built-in skeleton): a signed
+        out = np.empty(x.shape, dtype=np.float64)  # permutation, the product's values without its passes
+        for k, src in enumerate(np.abs(r).argmax(0)):
+            np.multiply(x[..., src], r[src, k], out=out[..., k])
+        return out
     # one (points, 3) @ (3, 3) product: on (N, T, J, 3) directly numpy loops over N*T tiny ones
-    return (x.reshape(-1, 3) @ np.stack([h, f, u], axis=1)).reshape(x.shape)
+    return (x.astype(np.float64).reshape(-1, 3) @ r).reshape(x.shape)
 
 
 def unit_mixup(ratio: float) -> str | None:
