@@ -57,6 +57,24 @@ def test_local_latent_gives_detail_and_trains_its_posterior():
         m.sample(a, 13, noise={"eps": noise["eps"], "eps0": noise["eps0"]})
 
 
+def test_local_kl_weight_weighs_locgen_kl_alone():
+    """`local_kl_weight` scales LocGen's KL term only; unset, LocGen's KL weighs `kl_weight`."""
+    batch = {"motion": torch.randn(4, 13, 24, 3) * 0.1, "action": torch.tensor([0, 1, 2, 0])}
+    out = {}
+    for w in (None, 1e-4):
+        torch.manual_seed(0)
+        cfg = GlocalConfig(key_every=3, hidden=16, latent=4, local_hidden=16, local_latent=3, stage="joint",
+                           kl_weight=1e-2, local_kl_weight=w)  # fmt: skip
+        m = GlocalNet(cfg, 24, 3, get_skeleton("smpl24"))
+        torch.manual_seed(1)
+        out[w] = m(batch)
+    assert out[None]["local_kl"].item() == pytest.approx(1e-2 * out[None]["_local_kl_raw"].item(), rel=1e-5)
+    assert out[1e-4]["local_kl"].item() == pytest.approx(1e-4 * out[1e-4]["_local_kl_raw"].item(), rel=1e-5)
+    assert out[1e-4]["kl"].item() == out[None]["kl"].item()
+    with pytest.raises(MotionGenError, match="local_kl_weight"):
+        GlocalNet(GlocalConfig(local_latent=3, local_kl_weight=-1.0), 24, 3, get_skeleton("smpl24"))
+
+
 def test_padding_past_a_clip_is_masked():
     m = _model()
     m.config.stage = "local"

@@ -19,7 +19,7 @@ about where the body is, only how it moved: long samples do not drift out of the
 Loss (the paper's): l1 * L_J + l2 * L_MF, L_J = mean_t ||X_t - X^_t||_2 over the pose vector,
 L_MF = mean_t ||V_t - V^_t||_2 over the motion flow V_t = X_{t+1} - X_t, on the keys for GloGen
 and on the dense frames for LocGen, plus the VAEs' KL terms (what keeps samples from one start
-diverse; LocGen's, if it has a latent, weighs `kl_weight` too). `stage` picks what a training
+diverse; LocGen's, if it has a latent, weighs `local_kl_weight`, by default `kl_weight`). `stage` picks what a training
 phase optimises: "global" (GloGen on real keys), "local" (LocGen on real keys) or "joint" (both
 end to end: LocGen on GloGen's reconstructed keys).
 
@@ -56,6 +56,7 @@ class GlocalConfig:
     joint_weight: float = 1.0  # l1 (L_J)
     flow_weight: float = 1.0  # l2 (L_MF)
     kl_weight: float = 1e-3
+    local_kl_weight: float | None = None  # LocGen's KL weight (None: kl_weight, as run 4)
     initial_kl_weight: float = 1e-3
     own_prediction_ratio: float = 0.5  # share of iterations that feed GloGen its own keys
     temperature: float = 1.0  # default sampling temperature; training ignores it
@@ -95,6 +96,8 @@ class GlocalNet(MotionGenerator):
         if cfg.key_every < 1:
             raise MotionGenError(f"model.key_every must be >= 1, not {cfg.key_every}")
         check_nonnegative(cfg.temperature, "model.temperature")
+        if cfg.local_kl_weight is not None:
+            check_nonnegative(cfg.local_kl_weight, "model.local_kl_weight")
         self.config, self.num_joints, self.num_classes, self.root = cfg, num_joints, num_classes, skeleton.root
         J3, C, H, Z, k = num_joints * 3, num_classes, cfg.hidden, cfg.latent, cfg.key_every
         self.pose_dim, self.key_dim = J3, J3 + 3
@@ -238,7 +241,9 @@ class GlocalNet(MotionGenerator):
                 mu_l, lv_l = self._local_posterior(x, P, root, a)
                 z_local = mu_l + torch.randn_like(mu_l) * (0.5 * lv_l).exp()
                 kl_l = gaussian_kl(mu_l, lv_l, torch.zeros_like(mu_l), torch.zeros_like(lv_l))
-                terms["local_kl"] = cfg.kl_weight * _masked_mean(kl_l, kmask[:, 1:])
+                w = cfg.kl_weight if cfg.local_kl_weight is None else cfg.local_kl_weight
+                terms["local_kl"] = w * _masked_mean(kl_l, kmask[:, 1:])
+                terms["_local_kl_raw"] = _masked_mean(kl_l, kmask[:, 1:]).detach()
             dense = self._dense(Pk, Rk, a, z_local)  # (B, T, J, 3)
             d_pose, d_root = self._split(dense)
             t_pose, t_root = self._split(x)
