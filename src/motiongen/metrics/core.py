@@ -99,7 +99,7 @@ def offdiag_kernel_sums(x: np.ndarray, y: np.ndarray, bandwidths: tuple[float, .
     batch, m = x.shape[:-2], x.shape[-2]
     x, y = x.reshape(-1, m, x.shape[-1]), y.reshape(-1, m, y.shape[-1])
     out = torch.empty(len(x), len(bandwidths), dtype=torch.float64)
-    step = max(1, (1 << 18) // (m * m))  # set pairs per chunk: 2^18 kernels (1 MB) stay in cache (fastest here)
+    step = max(1, (1 << 18) // (m * m))  # set pairs per chunk: 2^18 kernels (2 MB) stay in cache (fastest here)
     for i in range(0, len(x), step):
         out[i : i + step] = _offdiag_sums_chunk(x[i : i + step], y[i : i + step], bandwidths)
     return out.reshape(*batch, len(bandwidths)).numpy()
