@@ -84,6 +84,9 @@ class MotionGenerator(nn.Module):
             value = options.get(name)
             if value is None:
                 value = getattr(self.config, name)
+            if value is None:  # a config default of None: the model decides (e.g. "as another option")
+                out[name] = None
+                continue
             try:
                 value = opt.type(value)
             except (TypeError, ValueError):

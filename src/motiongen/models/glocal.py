@@ -60,6 +60,7 @@ class GlocalConfig:
     initial_kl_weight: float = 1e-3
     own_prediction_ratio: float = 0.5  # share of iterations that feed GloGen its own keys
     temperature: float = 1.0  # default sampling temperature; training ignores it
+    local_temperature: float | None = None  # LocGen's noise scale alone (None: `temperature`)
     context_keys: int = 0  # sampling: every C keys, GloGen's states are recomputed over the last C keys (0: never)
 
 
@@ -82,6 +83,8 @@ class GlocalNet(MotionGenerator):
     train_step = "supervised"
     sample_options = (
         SampleOption("temperature", float, TEMPERATURE_HELP, check_nonnegative),
+        SampleOption("local_temperature", float, "scale of LocGen's latent noise std alone (the detail between "
+                     "keys); default: the config's, else --temperature", check_nonnegative),
         SampleOption("context_keys", int, "every C keys GloGen's recurrent state is recomputed from zero over the "
                      "last C keys, so it is never older than 2C keys (0: never; training windows have 16)",
                      check_nonnegative),
@@ -279,7 +282,8 @@ class GlocalNet(MotionGenerator):
         _, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, c], -1)))
         return hp, hd
 
-    def _sample(self, action, length, noise, generator, initial_pose, action_weights, temperature, context_keys):
+    def _sample(self, action, length, noise, generator, initial_pose, action_weights, temperature,
+                local_temperature, context_keys):  # fmt: skip
         B = len(action)
         dev = next(self.parameters()).device
         N = self._num_keys(length)
@@ -313,7 +317,8 @@ class GlocalNet(MotionGenerator):
             prev = key
         y = torch.stack(keys, 1)
         Pk, Rk = y[..., : self.pose_dim], y[..., self.pose_dim :].cumsum(1) + root0[:, None]
-        z_local = temperature * noise["eps_local"].to(dev) if self.local_post is not None else None
+        t_local = temperature if local_temperature is None else local_temperature
+        z_local = t_local * noise["eps_local"].to(dev) if self.local_post is not None else None
         x = self._dense(Pk, Rk, a, z_local)[:, :length]
         if initial_pose is not None:
             x[:, : initial_pose.shape[1]] = initial_pose.to(dev).float()
