@@ -19,7 +19,6 @@ from common import data_root, write  # noqa: E402
 from motiongen.api import load_pretrained  # noqa: E402
 from motiongen.data import load_dataset  # noqa: E402
 from motiongen.metrics import core  # noqa: E402
-from motiongen.models.base import sample_motions  # noqa: E402
 
 
 def main() -> None:
@@ -35,7 +34,7 @@ def main() -> None:
     labels = np.asarray(ds.actions)
     speeds = {}
     for t in args.grid:
-        x = sample_motions(model, labels, args.length, seed=12345, local_temperature=t)
+        x = model.sample_labels(labels, args.length, seed=12345, local_temperature=t)
         speeds[t] = core.joint_speed(x)
         print(f"local_temperature {t}: {100 * speeds[t]:.3f} cm/frame (real {100 * real:.3f})", flush=True)
     grid = sorted(speeds)

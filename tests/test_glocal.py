@@ -55,6 +55,14 @@ def test_local_latent_gives_detail_and_trains_its_posterior():
     assert torch.allclose(x[:, ::3], y[:, ::3]) and not torch.allclose(x, y)
     with pytest.raises(MotionGenError, match="eps_local"):
         m.sample(a, 13, noise={"eps": noise["eps"], "eps0": noise["eps0"]})
+    # local_temperature scales LocGen's noise alone: 0 is LocGen without noise, the keys stay
+    quiet = m.sample(a, 13, noise={**noise, "eps_local": torch.zeros_like(noise["eps_local"])})
+    assert torch.allclose(m.sample(a, 13, noise=noise, local_temperature=0.0), quiet)
+    half = m.sample(a, 13, noise=noise, local_temperature=0.5)
+    assert torch.allclose(half, m.sample(a, 13, noise={**noise, "eps_local": 0.5 * noise["eps_local"]}))
+    assert torch.allclose(half[:, ::3], x[:, ::3]) and not torch.allclose(half, x)
+    with pytest.raises(MotionGenError, match="local_temperature"):
+        m.sample(a, 13, noise=noise, local_temperature=-1.0)
 
 
 def test_local_kl_weight_weighs_locgen_kl_alone():
