@@ -1,5 +1,6 @@
 """Wall time of the full 20-replication protocol on HumanAct12: 1191 real + 1191 generated clips
-per replication (a samples file, so no model sampling time), with and without MMD; and the whole
+per replication (a samples file, so no model sampling time), with and without MMD, computed in
+full (no cache); and the whole
 `motiongen evaluate --checkpoint humanact12` process (sampling included, with MMD) with an empty
 cache of the real side and again with it filled (`metrics/cache.py`).
 
@@ -59,7 +60,18 @@ def main() -> None:
     for mmd in (True, False):
         t = time.perf_counter()
         run_protocol(
-            ds.clips, ds.actions, 12, ds.skeleton, ds.fps, ev, [src], args.reps, 0, with_mmd=mmd, progress=False
+            ds.clips,
+            ds.actions,
+            12,
+            ds.skeleton,
+            ds.fps,
+            ev,
+            [src],
+            args.reps,
+            0,
+            with_mmd=mmd,
+            progress=False,
+            use_cache=False,  # the whole computation, real side included, whatever an earlier run cached
         )
         out[f"seconds_{'with' if mmd else 'without'}_mmd"] = round(time.perf_counter() - t, 2)
     out["peak_rss_mb"] = round(peak_rss_mb(), 1)
