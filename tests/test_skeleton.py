@@ -6,7 +6,7 @@ import torch
 
 from conftest import random_motion
 from motiongen.errors import MotionGenError
-from motiongen.skeleton import Skeleton, get_skeleton
+from motiongen.skeleton import Skeleton, get_skeleton, to_z_up
 from motiongen.skeleton.kinematics import (
     fit_rest_offsets,
     forward_kinematics,
@@ -90,3 +90,21 @@ def test_fit_rest_offsets_exact_on_rigid_subject():
     fitted = fit_rest_offsets(x, sk)
     t, local = inverse_kinematics(x, fitted, sk.parents)
     assert (forward_kinematics(t, local, fitted, sk.parents) - x).abs().max() < 1e-6
+
+
+@pytest.mark.parametrize("name", ["smpl24", "cmu20"])
+def test_to_z_up_is_a_rotation_with_up_as_z(name):
+    """Axis-aligned ups take the signed-permutation path: the same values as the general product;
+    a tilted up goes through the product and still maps the up vector to z."""
+    import dataclasses
+
+    sk = get_skeleton(name)
+    x = random_motion(name, 2, 0)[None].astype(np.float32)  # (1, T, J, 3)
+    r = to_z_up(np.eye(3), sk)  # the rotation's rows: where each data axis goes
+    assert np.array_equal(to_z_up(x, sk), (x.astype(np.float64).reshape(-1, 3) @ r).reshape(x.shape))
+    assert np.allclose(to_z_up(np.asarray(sk.up, float), sk), [0, 0, 1])
+    assert np.allclose(r @ r.T, np.eye(3)) and np.isclose(np.linalg.det(r), 1)  # a proper rotation
+    tilted = dataclasses.replace(sk, up=(0.0, 0.6, 0.8))
+    assert np.allclose(to_z_up(np.array([0.0, 0.6, 0.8]), tilted), [0, 0, 1])
+    y = to_z_up(x, tilted)
+    assert np.allclose(np.linalg.norm(y, axis=-1), np.linalg.norm(x, axis=-1), atol=1e-6)

@@ -19,9 +19,9 @@ about where the body is, only how it moved: long samples do not drift out of the
 Loss (the paper's): l1 * L_J + l2 * L_MF, L_J = mean_t ||X_t - X^_t||_2 over the pose vector,
 L_MF = mean_t ||V_t - V^_t||_2 over the motion flow V_t = X_{t+1} - X_t, on the keys for GloGen
 and on the dense frames for LocGen, plus the VAEs' KL terms (what keeps samples from one start
-diverse; LocGen's, if it has a latent, weighs `local_kl_weight`, by default `kl_weight`). `stage` picks what a training
-phase optimises: "global" (GloGen on real keys), "local" (LocGen on real keys) or "joint" (both
-end to end: LocGen on GloGen's reconstructed keys).
+diverse; LocGen's, if it has a latent, weighs `local_kl_weight`, by default `kl_weight`).
+`stage` picks what a training phase optimises: "global" (GloGen on real keys), "local" (LocGen
+on real keys) or "joint" (both end to end: LocGen on GloGen's reconstructed keys).
 
 Windows padded past a clip's end are masked (`data.pad_mask: true`): the model never learns that
 motion stops where a clip does. With `data.chain_clips: true` windows instead run on into other
