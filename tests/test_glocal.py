@@ -83,6 +83,29 @@ def test_local_kl_weight_weighs_locgen_kl_alone():
         GlocalNet(GlocalConfig(local_latent=3, local_kl_weight=-1.0), 24, 3, get_skeleton("smpl24"))
 
 
+def test_local_prior_is_learned_and_sampled():
+    """With local_prior LocGen's latent prior is an MLP on its condition: it gets gradients through
+    the KL, and sampling draws from it (local_temperature 0 decodes its mean, not zeros)."""
+    torch.manual_seed(0)
+    cfg = GlocalConfig(key_every=3, hidden=16, latent=4, local_hidden=16, local_latent=3, stage="joint",
+                       local_prior=True)  # fmt: skip
+    m = GlocalNet(cfg, 24, 3, get_skeleton("smpl24"))
+    out = m({"motion": torch.randn(4, 13, 24, 3) * 0.1, "action": torch.tensor([0, 1, 2, 0])})
+    sum(v for k, v in out.items() if not k.startswith("_")).backward()
+    assert m.local_prior[0].weight.grad.abs().sum() > 0
+    m.eval()
+    a = torch.tensor([0, 2])
+    noise = m.make_noise(2, 13, torch.Generator().manual_seed(0))
+    mean = m.sample(a, 13, noise=noise, local_temperature=0.0)
+    zero = {**noise, "eps_local": torch.zeros_like(noise["eps_local"])}
+    assert torch.allclose(mean, m.sample(a, 13, noise=zero))
+    with torch.no_grad():  # a prior mean of 0 and unit std would make it N(0, I) again
+        m.local_prior[-1].weight.zero_()
+        m.local_prior[-1].bias.zero_()
+    assert torch.allclose(m.sample(a, 13, noise=noise), m.sample(a, 13, noise=noise, local_temperature=1.0))
+    assert not torch.allclose(m.sample(a, 13, noise=zero), mean)
+
+
 def test_padding_past_a_clip_is_masked():
     m = _model()
     m.config.stage = "local"

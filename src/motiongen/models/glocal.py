@@ -13,8 +13,9 @@ about where the body is, only how it moved: long samples do not drift out of the
              giving residuals over the linear interpolation between keys j and j+1, so segments
              meet exactly at the keys and their neighbours carry the velocity across borders.
              With `local_latent` > 0 it is a conditional VAE too: a latent per segment (posterior
-             from the true frames, prior N(0, I)) carries the detail that keys do not fix, which a
-             deterministic regression averages away (samples then move less than real clips).
+             from the true frames, prior N(0, I), or learned from the keys with `local_prior`)
+             carries the detail that keys do not fix, which a deterministic regression averages
+             away (samples then move less than real clips).
 
 Loss (the paper's): l1 * L_J + l2 * L_MF, L_J = mean_t ||X_t - X^_t||_2 over the pose vector,
 L_MF = mean_t ||V_t - V^_t||_2 over the motion flow V_t = X_{t+1} - X_t, on the keys for GloGen
@@ -57,6 +58,7 @@ class GlocalConfig:
     flow_weight: float = 1.0  # l2 (L_MF)
     kl_weight: float = 1e-3
     local_kl_weight: float | None = None  # LocGen's KL weight (None: kl_weight, as run 4)
+    local_prior: bool = False  # LocGen's latent prior learned from its condition (an MLP), else N(0, I)
     initial_kl_weight: float = 1e-3
     own_prediction_ratio: float = 0.5  # share of iterations that feed GloGen its own keys
     temperature: float = 1.0  # default sampling temperature; training ignores it
@@ -119,6 +121,7 @@ class GlocalNet(MotionGenerator):
         Zl = cfg.local_latent if k > 1 else 0
         self.local = mlp(4 * D + C + Zl, cfg.local_hidden, max(k - 1, 1) * D) if k > 1 else None
         self.local_post = mlp(4 * D + C + (k - 1) * D, cfg.local_hidden, 2 * Zl) if Zl else None
+        self.local_prior = mlp(4 * D + C, cfg.local_hidden, 2 * Zl) if Zl and cfg.local_prior else None
 
     # ---- representation ------------------------------------------------------------------------
     def _split(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -177,6 +180,14 @@ class GlocalNet(MotionGenerator):
         mids = torch.cat([pose, r - root[:, :-1, None]], -1).flatten(-2)  # roots relative to key j
         cond, _, _ = self._segment_inputs(P, root, a)
         return self.local_post(torch.cat([cond, mids], -1)).chunk(2, -1)
+
+    def _local_prior(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor, like: torch.Tensor):
+        """p(z_j | LocGen's condition): mu, logvar (B, N-1, Zl) from the keys it decodes between, or
+        N(0, I) (zeros shaped `like`) without `model.local_prior`."""
+        if self.local_prior is None:
+            return torch.zeros_like(like), torch.zeros_like(like)
+        cond, _, _ = self._segment_inputs(P, root, a)
+        return self.local_prior(cond).chunk(2, -1)
 
     def _dense(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor, z: torch.Tensor | None = None):
         """Keys' poses P (B, N, J*3) and roots (B, N, 3), LocGen's latents z (B, N-1, Zl) if it has
@@ -243,7 +254,8 @@ class GlocalNet(MotionGenerator):
             if self.local_post is not None:  # the posterior sees the real keys and frames
                 mu_l, lv_l = self._local_posterior(x, P, root, a)
                 z_local = mu_l + torch.randn_like(mu_l) * (0.5 * lv_l).exp()
-                kl_l = gaussian_kl(mu_l, lv_l, torch.zeros_like(mu_l), torch.zeros_like(lv_l))
+                mu_p, lv_p = self._local_prior(Pk, Rk, a, mu_l)
+                kl_l = gaussian_kl(mu_l, lv_l, mu_p, lv_p)
                 w = cfg.kl_weight if cfg.local_kl_weight is None else cfg.local_kl_weight
                 terms["local_kl"] = w * _masked_mean(kl_l, kmask[:, 1:])
                 terms["_local_kl_raw"] = _masked_mean(kl_l, kmask[:, 1:]).detach()
@@ -318,7 +330,11 @@ class GlocalNet(MotionGenerator):
         y = torch.stack(keys, 1)
         Pk, Rk = y[..., : self.pose_dim], y[..., self.pose_dim :].cumsum(1) + root0[:, None]
         t_local = temperature if local_temperature is None else local_temperature
-        z_local = t_local * noise["eps_local"].to(dev) if self.local_post is not None else None
+        z_local = None
+        if self.local_post is not None:
+            eps_local = noise["eps_local"].to(dev)
+            mu_p, lv_p = self._local_prior(Pk, Rk, a, eps_local)
+            z_local = mu_p + t_local * eps_local * (0.5 * lv_p).exp()
         x = self._dense(Pk, Rk, a, z_local)[:, :length]
         if initial_pose is not None:
             x[:, : initial_pose.shape[1]] = initial_pose.to(dev).float()
