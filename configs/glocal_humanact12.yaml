@@ -1,7 +1,8 @@
 # The shipped GlocalNet on HumanAct12 (`--checkpoint glocal_humanact12`; Battan et al. 2021):
 # GloGen (key poses every 5 frames, a conditional VAE) trained alone on real keys, then LocGen
 # (the frames between keys) alone on real keys, then both end to end. 81-frame windows that run
-# on past a clip's end into clips of the same action (run 4, docs/experiments.md). One command:
+# on past a clip's end into clips of the same action (run 4), LocGen a conditional VAE with its
+# own KL weight and a prior learned from the keys (runs 5-6, docs/experiments.md). One command:
 #   motiongen train --config configs/glocal_humanact12.yaml
 # Each phase's wall time here is in its comment (1 process x 2 threads).
 data:
@@ -17,8 +18,10 @@ model:
   hidden: 128
   latent: 32
   local_hidden: 256
-  local_latent: 16  # run 4: LocGen as a conditional VAE (its latent collapsed: KL 2e-8)
-  kl_weight: 1.0e-2  # run 2 (docs/experiments.md); run 1 had 1e-3; LocGen's KL too
+  local_latent: 16  # run 4: LocGen as a conditional VAE (under kl_weight its latent collapsed: KL 2e-8)
+  local_kl_weight: 1.0e-4  # run 5: LocGen's own KL weight (its latent then carries 19 nats per segment)
+  local_prior: true  # run 6: LocGen's prior learned from the keys (with N(0, I) samples overshot)
+  kl_weight: 1.0e-2  # run 2 (docs/experiments.md); run 1 had 1e-3
   initial_kl_weight: 1.0e-2
   own_prediction_ratio: 0.5
 train:
@@ -35,9 +38,9 @@ phases:
   - name: global  # 37.2 min here
     model: {stage: global}
     train: {steps: 14000, seed: 0}
-  - name: local  # 3.7 min
+  - name: local  # 3.7 min (run 6)
     model: {stage: local}
     train: {steps: 3000, seed: 1}
-  - name: joint  # 16.1 min; the shipped weights
+  - name: joint  # 15.4 min (run 6); the shipped weights
     model: {stage: joint}
     train: {steps: 5000, lr: 3.0e-4, seed: 2}
