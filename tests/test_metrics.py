@@ -62,11 +62,14 @@ def test_mmd():
     assert avg2 > 0.1 and seq2 > 0.1
 
 
-@pytest.mark.parametrize("scale", [1e-3, 1.0, 30.0])  # Taylor, exp and zero paths all taken across the sweep
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 30.0, "spread"])  # Taylor, exp and zero paths all taken
 def test_mmd_matches_the_formula_written_out(scale):
     """Against PROTOCOL §5 written out in float64 for every bandwidth; passing x's own kernel sums
-    (`kxx`) and the per-class memo of the real side changes nothing."""
+    (`kxx`) and the per-class memo of the real side changes nothing. "spread" puts distances from
+    1e-6 to 1e4 in one matrix, so exponents below the clamp (-700) meet ones near 0."""
     rng = np.random.default_rng(1)
+    if scale == "spread":
+        scale = np.geomspace(1e-3, 30, 12)[None, :, None]  # each point its own scale
     x, y = rng.normal(size=(3, 12, 7)) * scale, (rng.normal(size=(3, 12, 7)) + 0.3) * scale
 
     def naive(a, b):
