@@ -29,7 +29,8 @@ def main() -> None:
     p.add_argument("--grid", type=float, nargs="+", default=[0.0, 0.25, 0.5, 0.75, 1.0])
     args = p.parse_args()
     ds = load_dataset(data_root() / "humanact12")
-    real = float(np.mean(np.concatenate([np.linalg.norm(np.diff(c, axis=0), axis=-1).ravel() for c in ds.clips])))
+    steps = [len(c) - 1 for c in ds.clips]  # the clips' mean joint speed over all their frames, pooled
+    real = sum(core.joint_speed(c[None]) * n for c, n in zip(ds.clips, steps)) / sum(steps)
     model = load_pretrained(args.checkpoint)
     labels = np.asarray(ds.actions)
     speeds = {}

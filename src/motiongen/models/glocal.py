@@ -256,9 +256,10 @@ class GlocalNet(MotionGenerator):
                 z_local = mu_l + torch.randn_like(mu_l) * (0.5 * lv_l).exp()
                 mu_p, lv_p = self._local_prior(Pk, Rk, a, mu_l)
                 kl_l = gaussian_kl(mu_l, lv_l, mu_p, lv_p)
+                kl_l = _masked_mean(kl_l, kmask[:, 1:])
                 w = cfg.kl_weight if cfg.local_kl_weight is None else cfg.local_kl_weight
-                terms["local_kl"] = w * _masked_mean(kl_l, kmask[:, 1:])
-                terms["_local_kl_raw"] = _masked_mean(kl_l, kmask[:, 1:]).detach()
+                terms["local_kl"] = w * kl_l
+                terms["_local_kl_raw"] = kl_l.detach()
             dense = self._dense(Pk, Rk, a, z_local)  # (B, T, J, 3)
             d_pose, d_root = self._split(dense)
             t_pose, t_root = self._split(x)
