@@ -106,6 +106,27 @@ def test_local_prior_is_learned_and_sampled():
     assert not torch.allclose(m.sample(a, 13, noise=zero), mean)
 
 
+def test_local_prior_logvar_is_bounded():
+    """The learned prior's log-variance is clamped at local_max_logvar (None: unclamped), so keys far
+    from the data cannot make LocGen's noise huge; below the bound nothing changes."""
+    torch.manual_seed(0)
+    cfg = GlocalConfig(key_every=3, hidden=16, latent=4, local_hidden=16, local_latent=3, local_prior=True,
+                       local_max_logvar=None)  # fmt: skip
+    m = GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).eval()
+    with torch.no_grad():
+        m.local_prior[-1].bias[3:] = torch.tensor([50.0, -1.0, 0.5])  # log-variances: huge, below 0, above 0
+    P, root, a = torch.randn(2, 5, 72), torch.randn(2, 5, 3), torch.eye(3)[[0, 1]]
+    _, free = m._local_prior(P, root, a, None)
+    m.config.local_max_logvar = 0.0
+    mu, lv = m._local_prior(P, root, a, None)
+    assert free.max() > 40 and lv.max() <= 0.0
+    assert torch.equal(lv, free.clamp(max=0.0))
+    assert (lv[..., 1] == free[..., 1]).any()  # values below the bound pass unchanged
+    noise = m.make_noise(2, 13, torch.Generator().manual_seed(0))
+    x = m.sample(torch.tensor([0, 1]), 13, noise=noise)
+    assert x.abs().max() < 100  # with the bias at 50 unbounded, the noise std would be e^25
+
+
 def test_padding_past_a_clip_is_masked():
     m = _model()
     m.config.stage = "local"
@@ -170,3 +191,42 @@ def test_different_samples_and_actions_from_the_same_start(tmp_path, humanact12_
     assert np.allclose(same[:, :4], start, atol=1e-5) and not np.allclose(same[0, 4:], same[1, 4:])
     other = gen.sample_labels(np.array([1, 1]), 20, 0, initial_pose=start)
     assert not np.allclose(same[:, 4:], other[:, 4:])
+
+
+def test_init_stage_trains_the_initial_pose_generator_alone():
+    """stage init: only the initial-pose generator's terms, so GloGen and LocGen get no gradient;
+    its mixture prior learns (KL estimated with the posterior's sample)."""
+    torch.manual_seed(0)
+    cfg = GlocalConfig(key_every=3, hidden=16, latent=4, local_hidden=16, stage="init", init_components=3)
+    m = GlocalNet(cfg, 24, 3, get_skeleton("smpl24"))
+    out = m({"motion": torch.randn(4, 13, 24, 3) * 0.1, "action": torch.tensor([0, 1, 2, 0])})
+    assert set(k for k in out if not k.startswith("_")) == {"init_joint", "init_kl"}
+    sum(v for k, v in out.items() if not k.startswith("_")).backward()
+    assert m.init_prior.weight.grad.abs().sum() > 0 and m.init_encoder[0].weight.grad.abs().sum() > 0
+    assert all(p.grad is None for n, p in m.named_parameters() if not n.startswith("init_"))
+
+
+def test_init_mixture_picks_components_by_weight():
+    """The first pose's latent comes from the component that u0 picks through the class's weights."""
+    torch.manual_seed(0)
+    cfg = GlocalConfig(key_every=3, hidden=16, latent=4, local_hidden=16, init_components=2)
+    m = GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).eval()
+    with torch.no_grad():
+        m.init_prior.weight.zero_()
+        b = torch.zeros_like(m.init_prior.bias)
+        b[:2] = torch.tensor([0.0, 3.0])  # weights 0.047 / 0.953
+        b[2:6], b[10:14] = 5.0, -5.0  # component means
+        b[6:10], b[14:18] = -20.0, -20.0  # log-variances (clamped to -10)
+        m.init_prior.bias.copy_(b)
+    a = torch.eye(3)[[0, 0]]
+    seen = {}
+    m.init_decoder = torch.nn.Identity()  # the latent itself, with the action after it
+    for u, mean in [(0.01, 5.0), (0.5, -5.0), (0.99, -5.0)]:
+        seen[u] = m._init_pose(a, torch.zeros(2, 4), torch.full((2,), u))[:, :4]
+        assert torch.allclose(seen[u], torch.full((2, 4), mean))
+    noise = GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).make_noise(2, 13, torch.Generator().manual_seed(0))
+    assert noise["u0"].shape == (2,) and ((noise["u0"] >= 0) & (noise["u0"] < 1)).all()
+    with pytest.raises(MotionGenError, match="u0"):
+        GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).sample(
+            torch.tensor([0, 1]), 13, noise={k: v for k, v in noise.items() if k != "u0"}
+        )

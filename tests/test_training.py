@@ -169,6 +169,23 @@ def test_init_from_continues_from_weights(tmp_path, humanact12_dir, cmu_dir):
         train(_cfg("a2m", tmp_path / "d", cmu_dir, f"train.init_from={tmp_path / 'a'}"), quiet=True)
 
 
+def test_reinit_keeps_fresh_weights_for_named_modules(tmp_path, humanact12_dir):
+    """train.reinit: those modules start from fresh weights (also ones the parent lacks), the rest
+    from init_from's; a name the model lacks is refused."""
+    train(_cfg("glocal", tmp_path / "a", humanact12_dir), quiet=True)
+    fresh = ["train.lr=0", "train.warmup_steps=0", "train.seed=7", f"train.init_from={tmp_path / 'a'}"]
+    more = [*fresh, "model.init_components=2", "train.reinit=[init_encoder,init_decoder,init_prior]"]
+    train(_cfg("glocal", tmp_path / "b", humanact12_dir, *more), quiet=True)
+    scratch = ["train.lr=0", "train.warmup_steps=0", "train.seed=7", "model.init_components=2"]
+    train(_cfg("glocal", tmp_path / "c", humanact12_dir, *scratch), quiet=True)
+    a, b, c = (_weights(tmp_path / x) for x in "abc")
+    assert "init_prior.weight" in b and "init_prior.weight" not in a and set(b) == set(c)
+    for k in b:  # lr 0: the named modules hold seed 7's initial weights, as a run from scratch starts
+        assert torch.equal(b[k], c[k] if k.startswith("init_") else a[k])
+    with pytest.raises(MotionGenError, match="reinit.*no module nope"):
+        train(_cfg("glocal", tmp_path / "d", humanact12_dir, *fresh, "train.reinit=[nope]"), quiet=True)
+
+
 def test_same_seed_same_result_other_seed_differs(tmp_path, humanact12_dir):
     train(_cfg("a2m", tmp_path / "a", humanact12_dir), quiet=True)
     train(_cfg("a2m", tmp_path / "b", humanact12_dir), quiet=True)

@@ -107,13 +107,20 @@ def read_meta(path: str | Path) -> dict:
         raise MotionGenError(f"{p / 'config.json'}: unreadable ({e})") from None
 
 
-def load_weights(model: torch.nn.Module, path: str | Path) -> torch.nn.Module:
-    """Load a checkpoint's model.safetensors into `model`, strictly; one-line errors."""
+def load_weights(model: torch.nn.Module, path: str | Path, keep: tuple[str, ...] = ()) -> torch.nn.Module:
+    """Load a checkpoint's model.safetensors into `model`, strictly; one-line errors. The modules
+    named in `keep` (name prefixes) keep the model's own weights, whether the file has them or not."""
     p = resolve_checkpoint(path)
     try:
         state = load_file(str(p / "model.safetensors"))
     except (FileNotFoundError, SafetensorError, OSError) as e:
         raise MotionGenError(f"{p / 'model.safetensors'}: unreadable weights ({e})") from None
+    if keep:
+        unknown = [m for m in keep if not any(k == m or k.startswith(m + ".") for k in model.state_dict())]
+        if unknown:
+            raise MotionGenError(f"train.reinit: the model has no module {', '.join(unknown)}")
+        own = {k: v for k, v in model.state_dict().items() if any(k == m or k.startswith(m + ".") for m in keep)}
+        state = {k: v for k, v in state.items() if not any(k == m or k.startswith(m + ".") for m in keep)} | own
     try:
         model.load_state_dict(state, strict=True)
     except RuntimeError as e:

@@ -23,6 +23,8 @@ def _convert(value: Any, tp: Any, where: str) -> Any:
         args = typing.get_args(tp)
         if isinstance(value, str):
             value = [v for v in value.strip("()[] ").split(",") if v.strip()]
+        if len(args) == 2 and args[1] is Ellipsis:  # tuple[X, ...]: any length
+            return tuple(_convert(v, args[0], where) for v in value)
         return tuple(_convert(v, a, where) for v, a in zip(value, args))
     if origin is typing.Union:  # Optional[X]
         if value is None or value == "null":

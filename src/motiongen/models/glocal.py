@@ -8,12 +8,16 @@ about where the body is, only how it moved: long samples do not drift out of the
              posterior q(z_j | y_1..y_N, a)   bidirectional GRU over the whole key sequence
              prior     p(z_j | y_<j, a)        GRU over the previous key
              decoder   y_j = y_{j-1} + D(y_{j-1}, z_j, a)  (residual on the body pose; dR_j direct)
-             first key: from the given initial pose, or g(z_0, a) with z_0 ~ N(0, I)
+             first key: from the given initial pose, or g(z_0, a) with z_0 ~ N(0, I), or with
+             `init_components` K from a learned mixture of K Gaussians per class (a prior that
+             can follow where the encoder puts real poses, so a latent that carries the pose's
+             detail still samples real-looking poses)
     LocGen   the k-1 frames between keys j and j+1, from keys j-1..j+2 and the action: an MLP
              giving residuals over the linear interpolation between keys j and j+1, so segments
              meet exactly at the keys and their neighbours carry the velocity across borders.
              With `local_latent` > 0 it is a conditional VAE too: a latent per segment (posterior
-             from the true frames, prior N(0, I), or learned from the keys with `local_prior`)
+             from the true frames, prior N(0, I), or learned from the keys with `local_prior`, its
+             log-variance bounded by `local_max_logvar`)
              carries the detail that keys do not fix, which a deterministic regression averages
              away (samples then move less than real clips).
 
@@ -22,7 +26,8 @@ L_MF = mean_t ||V_t - V^_t||_2 over the motion flow V_t = X_{t+1} - X_t, on the 
 and on the dense frames for LocGen, plus the VAEs' KL terms (what keeps samples from one start
 diverse; LocGen's, if it has a latent, weighs `local_kl_weight`, by default `kl_weight`).
 `stage` picks what a training phase optimises: "global" (GloGen on real keys), "local" (LocGen
-on real keys) or "joint" (both end to end: LocGen on GloGen's reconstructed keys).
+on real keys), "joint" (both end to end: LocGen on GloGen's reconstructed keys) or "init" (the
+initial-pose generator alone, e.g. retrained afresh with `train.reinit` after the others).
 
 Windows padded past a clip's end are masked (`data.pad_mask: true`): the model never learns that
 motion stops where a clip does. With `data.chain_clips: true` windows instead run on into other
@@ -32,6 +37,7 @@ Sampling costs T/k recurrent steps and one batched MLP call: linear in T, any T 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -53,13 +59,15 @@ class GlocalConfig:
     latent: int = 32
     local_hidden: int = 256
     local_latent: int = 0  # LocGen's latent per segment (0: a deterministic LocGen, as runs 1-2)
-    stage: Literal["global", "local", "joint"] = "joint"  # what a training phase optimises
+    stage: Literal["global", "local", "joint", "init"] = "joint"  # what a training phase optimises
     joint_weight: float = 1.0  # l1 (L_J)
     flow_weight: float = 1.0  # l2 (L_MF)
     kl_weight: float = 1e-3
     local_kl_weight: float | None = None  # LocGen's KL weight (None: kl_weight, as run 4)
     local_prior: bool = False  # LocGen's latent prior learned from its condition (an MLP), else N(0, I)
+    local_max_logvar: float | None = 0.0  # the learned prior's log-variance is clamped above at this (None: never)
     initial_kl_weight: float = 1e-3
+    init_components: int = 0  # the initial-pose generator's prior: K Gaussians per class, learned (0: N(0, I))
     own_prediction_ratio: float = 0.5  # share of iterations that feed GloGen its own keys
     temperature: float = 1.0  # default sampling temperature; training ignores it
     local_temperature: float | None = None  # LocGen's noise scale alone (None: `temperature`)
@@ -69,6 +77,11 @@ class GlocalConfig:
 def _norm(x: torch.Tensor) -> torch.Tensor:
     """Euclidean norm over the last dim, with a gradient at 0."""
     return torch.sqrt((x**2).sum(-1) + 1e-8)
+
+
+def _log_normal(z: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
+    """log N(z; mu, e^logvar), diagonal, summed over the last dim."""
+    return -0.5 * (logvar + (z - mu) ** 2 / logvar.exp() + math.log(2 * math.pi)).sum(-1)
 
 
 def _masked_mean(v: torch.Tensor, m: torch.Tensor) -> torch.Tensor:
@@ -117,6 +130,8 @@ class GlocalNet(MotionGenerator):
         self.dec_out = nn.Linear(H, D)
         self.init_encoder = mlp(J3 + C, H, 2 * Z)
         self.init_decoder = mlp(Z + C, H, J3)
+        Ki = cfg.init_components
+        self.init_prior = nn.Linear(C, Ki * (1 + 2 * Z)) if Ki else None  # per class: weights, means, log-variances
         # LocGen: keys j-1..j+2 (pose + root relative to key j) and the action -> k-1 frames
         Zl = cfg.local_latent if k > 1 else 0
         self.local = mlp(4 * D + C + Zl, cfg.local_hidden, max(k - 1, 1) * D) if k > 1 else None
@@ -134,6 +149,46 @@ class GlocalNet(MotionGenerator):
         P, root = self._split(x[:, :: self.config.key_every])
         dR = torch.cat([torch.zeros_like(root[:, :1]), root.diff(dim=1)], 1)
         return torch.cat([P, dR], -1), P, root
+
+    # ---- the initial-pose generator ----------------------------------------------------------------
+    def _init_mixture(self, a: torch.Tensor):
+        """The first key's latent prior p(z_0 | a), a mixture of K diagonal Gaussians per class:
+        log-weights (B, K), means and log-variances (B, K, Z). Linear in `a`, so blends of classes
+        blend their parameters."""
+        K, Z = self.config.init_components, self.config.latent
+        out = self.init_prior(a)
+        logits, rest = out[:, :K], out[:, K:].unflatten(-1, (K, 2 * Z))
+        mu, lv = rest.chunk(2, -1)
+        return logits.log_softmax(-1), mu, lv.clamp(-10.0, 4.0)
+
+    def _init_terms(self, P0: torch.Tensor, a: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The initial-pose generator's loss on real first poses P0 (B, J*3): reconstruction and KL
+        (to N(0, I), or to the learned mixture, estimated with the posterior's sample)."""
+        cfg = self.config
+        mu0, lv0 = self.init_encoder(torch.cat([P0, a], -1)).chunk(2, -1)
+        z0 = mu0 + torch.randn_like(mu0) * (0.5 * lv0).exp()
+        rec = self.init_decoder(torch.cat([z0, a], -1))
+        if self.init_prior is None:
+            kl0 = gaussian_kl(mu0, lv0, torch.zeros_like(mu0), torch.zeros_like(lv0))
+        else:
+            logw, mu_k, lv_k = self._init_mixture(a)
+            log_q = _log_normal(z0, mu0, lv0)
+            log_p = torch.logsumexp(logw + _log_normal(z0[:, None], mu_k, lv_k), -1)
+            kl0 = log_q - log_p
+        return {"init_joint": cfg.joint_weight * _norm(rec - P0).mean(),
+                "init_kl": cfg.initial_kl_weight * kl0.mean(), "_init_kl_raw": kl0.mean().detach()}  # fmt: skip
+
+    def _init_pose(self, a: torch.Tensor, eps0: torch.Tensor, u0: torch.Tensor | None) -> torch.Tensor:
+        """A first pose (B, J*3) from the noise: eps0 (B, Z) already scaled by the temperature, and
+        with a mixture prior u0 (B,) in [0, 1), which picks the component by its weights."""
+        if self.init_prior is None:
+            return self.init_decoder(torch.cat([eps0, a], -1))
+        logw, mu_k, lv_k = self._init_mixture(a)
+        cdf = logw.exp().cumsum(-1)
+        k = torch.searchsorted(cdf, u0.clamp(0.0, 1.0)[:, None]).clamp(max=cdf.shape[-1] - 1)[:, 0]
+        i = torch.arange(len(a), device=a.device)
+        z0 = mu_k[i, k] + eps0 * (0.5 * lv_k[i, k]).exp()
+        return self.init_decoder(torch.cat([z0, a], -1))
 
     # ---- GloGen ----------------------------------------------------------------------------------
     def _step(self, prev: torch.Tensor, a: torch.Tensor, hp, hd, eps: torch.Tensor | None, z=None):
@@ -183,11 +238,15 @@ class GlocalNet(MotionGenerator):
 
     def _local_prior(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor, like: torch.Tensor):
         """p(z_j | LocGen's condition): mu, logvar (B, N-1, Zl) from the keys it decodes between, or
-        N(0, I) (zeros shaped `like`) without `model.local_prior`."""
+        N(0, I) (zeros shaped `like`) without `model.local_prior`. The learned log-variance is at
+        most `local_max_logvar`: never wider than N(0, I), the scale the decoder's latents come at;
+        keys far from the data (a long sample drifting) would otherwise make it huge."""
         if self.local_prior is None:
             return torch.zeros_like(like), torch.zeros_like(like)
         cond, _, _ = self._segment_inputs(P, root, a)
-        return self.local_prior(cond).chunk(2, -1)
+        mu, lv = self.local_prior(cond).chunk(2, -1)
+        bound = self.config.local_max_logvar
+        return mu, lv if bound is None else lv.clamp(max=bound)
 
     def _dense(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor, z: torch.Tensor | None = None):
         """Keys' poses P (B, N, J*3) and roots (B, N, 3), LocGen's latents z (B, N-1, Zl) if it has
@@ -226,9 +285,9 @@ class GlocalNet(MotionGenerator):
         y, P, root = self._keys(x)
         kmask = mask[:, ::k]
         terms: dict[str, torch.Tensor] = {}
-        # the first key: the initial-pose generator (a CVAE on P_0)
-        mu0, lv0 = self.init_encoder(torch.cat([P[:, 0], a], -1)).chunk(2, -1)
-        P0 = self.init_decoder(torch.cat([mu0 + torch.randn_like(mu0) * (0.5 * lv0).exp(), a], -1))
+        if cfg.stage == "init":  # the initial-pose generator alone
+            return self._init_terms(P[:, 0], a)
+        init = self._init_terms(P[:, 0], a)  # the first key: the initial-pose generator (a CVAE on P_0)
         if cfg.stage in ("global", "joint"):
             own = bool(torch.rand(()) < cfg.own_prediction_ratio)
             keys, kl = self._glogen_train(y, a, own)
@@ -240,9 +299,7 @@ class GlocalNet(MotionGenerator):
             terms["key_joint"] = cfg.joint_weight * l_j
             terms["key_flow"] = cfg.flow_weight * l_mf
             terms["kl"] = cfg.kl_weight * _masked_mean(kl, m)
-            terms["init_joint"] = cfg.joint_weight * _norm(P0 - P[:, 0]).mean()
-            kl0 = gaussian_kl(mu0, lv0, torch.zeros_like(mu0), torch.zeros_like(lv0)).mean()
-            terms["init_kl"] = cfg.initial_kl_weight * kl0
+            terms["init_joint"], terms["init_kl"] = init["init_joint"], init["init_kl"]
             terms["_kl_raw"] = _masked_mean(kl, m).detach()
         if cfg.stage in ("local", "joint"):
             if cfg.stage == "joint":  # LocGen on GloGen's keys: their roots integrate the predicted dR
@@ -284,6 +341,8 @@ class GlocalNet(MotionGenerator):
         }
         if self.local_post is not None:
             noise["eps_local"] = torch.randn(batch, N - 1, self.config.local_latent, generator=generator)
+        if self.init_prior is not None:
+            noise["u0"] = torch.rand(batch, generator=generator)
         return noise
 
     def _refreshed_states(self, prevs: list[torch.Tensor], zs: list[torch.Tensor], a: torch.Tensor):
@@ -305,6 +364,8 @@ class GlocalNet(MotionGenerator):
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, keys), not {(B, N)}")
         if self.local_post is not None and tuple(noise.get("eps_local", torch.empty(0)).shape[:2]) != (B, N - 1):
             raise MotionGenError(f"noise needs eps_local of (batch, segments) {(B, N - 1)}")
+        if self.init_prior is not None and tuple(noise.get("u0", torch.empty(0)).shape) != (B,):
+            raise MotionGenError(f"noise needs u0 of (batch,) {(B,)}: the initial pose's mixture component")
         eps, eps0 = temperature * noise["eps"].to(dev), temperature * noise["eps0"].to(dev)
         a = nn.functional.one_hot(action.to(dev), self.num_classes).float()
         given_keys = 0
@@ -314,7 +375,8 @@ class GlocalNet(MotionGenerator):
             given_keys = gy.shape[1]
             P0, root0 = gP[:, 0], groot[:, 0]
         else:
-            P0, root0 = self.init_decoder(torch.cat([eps0, a], -1)), torch.zeros(B, 3, device=dev)
+            u0 = noise["u0"].to(dev) if self.init_prior is not None else None
+            P0, root0 = self._init_pose(a, eps0, u0), torch.zeros(B, 3, device=dev)
         prev = torch.cat([P0, torch.zeros(B, 3, device=dev)], -1)
         keys, hp, hd, prevs, zs = [prev], None, None, [], []
         for j in range(1, N):

@@ -58,9 +58,10 @@ def expand_path(path: str) -> str:
     return out
 
 
-def warm_start(model: torch.nn.Module, init_from: str, facts: dict) -> dict:
+def warm_start(model: torch.nn.Module, init_from: str, facts: dict, reinit: tuple[str, ...] = ()) -> dict:
     """Load another checkpoint's weights into `model` (same model config, same data layout):
     training continues from them with a fresh optimiser and schedule, e.g. in a later session.
+    The modules named in `reinit` keep their fresh weights (seeded by train.seed) instead.
     Returns what config.json records as `parent`: that checkpoint's run config, step and parent."""
     other = read_meta(init_from)
     for key in ("num_joints", "action_names", "skeleton"):
@@ -68,7 +69,7 @@ def warm_start(model: torch.nn.Module, init_from: str, facts: dict) -> dict:
             raise MotionGenError(
                 f"train.init_from {init_from}: trained on other {key.replace('_', ' ')} than this data"
             )
-    load_weights(model, init_from)
+    load_weights(model, init_from, keep=reinit)
     parent = {"checkpoint": str(init_from), "step": other.get("step"), "run": other["run"]}
     if "parent" in other:
         parent["parent"] = other["parent"]
@@ -117,7 +118,7 @@ def train(
     if resume:  # a resumed warm start keeps its lineage
         parent = read_meta(resume).get("parent")
     else:
-        parent = warm_start(model, cfg.train.init_from, facts) if cfg.train.init_from else None
+        parent = warm_start(model, cfg.train.init_from, facts, tuple(cfg.train.reinit)) if cfg.train.init_from else None
     if parent:
         meta["parent"] = parent
     out = Path(cfg.train.out_dir)
