@@ -3,6 +3,8 @@ the shipped model for real data (no training, no choice made on it; a diagnosis)
 
     real keys + lerp      every 5th frame of a real window, straight lines between (no model)
     real keys + LocGen    the same keys, LocGen's frames between (latents from its prior)
+    GloGen from its posterior  GloGen fed its own keys from a real first key, its latents from its
+                          posterior on the real keys (what GloGen reconstructs), LocGen between
     real start + GloGen   GloGen and LocGen from a real window's first pose (no initial-pose generator)
     GloGen + lerp         the shipped model's keys, straight lines between
     shipped               the shipped model as sampled
@@ -79,6 +81,22 @@ def main() -> None:
             z = mu + eps * (0.5 * lv).exp()
         return (m._dense(P, root, a, z) / gen.scale).numpy()[:, :length]
 
+    @torch.no_grad()
+    def posterior_keys(labels, length, seed):  # GloGen fed its own keys, latents from its posterior
+        x = real_windows(labels, seed)
+        y, P, root = m._keys(x)
+        a = onehot(labels)
+        torch.manual_seed(seed)
+        keys, _ = m._glogen_train(y, a, own=True)
+        full = torch.cat([y[:, :1], keys], 1)
+        Pk, Rk = full[..., : m.pose_dim], full[..., m.pose_dim :].cumsum(1) + root[:, :1]
+        z = None
+        if m.local_post is not None:
+            eps = torch.randn(len(x), P.shape[1] - 1, m.config.local_latent)
+            mu, lv = m._local_prior(Pk, Rk, a, eps)
+            z = mu + eps * (0.5 * lv).exp()
+        return (m._dense(Pk, Rk, a, z) / gen.scale).numpy()[:, :length]
+
     def real_start(labels, length, seed):
         init = real_windows(labels, seed)[:, :1]
         return (m.sample(torch.as_tensor(labels), length, seed=seed, initial_pose=init) / gen.scale).numpy()
@@ -122,7 +140,8 @@ def main() -> None:
         return (m.sample(torch.as_tensor(labels), length, seed=seed, initial_pose=init) / gen.scale).numpy()
 
     sources = [ModelSource(n, f) for n, f in [("real keys + lerp", real_keys_lerp),
-               ("real keys + LocGen", real_keys_locgen), ("real start + GloGen", real_start),
+               ("real keys + LocGen", real_keys_locgen), ("GloGen from its posterior", posterior_keys),
+               ("real start + GloGen", real_start),
                ("GloGen + lerp", glogen_lerp), ("shipped", shipped), ("shipped, bones fixed", shipped_fixed),
                ("fitted start + GloGen", expost_start)]]  # fmt: skip
     rows = evaluate(ds, ev, sources, args.reps, args.seed, with_mmd=args.mmd)
