@@ -1,7 +1,8 @@
 # The shipped GlocalNet on the CMU 8-action set (`--checkpoint glocal_cmu`; Battan et al. 2021):
 # GloGen (key poses every 4 frames at 12 Hz, a conditional VAE) trained alone on real keys, then LocGen
 # (the frames between keys) alone on real keys, then both end to end. 101-frame windows, positions / 20 (PROTOCOL §1), that
-# run on past a clip's end into clips of the same action (run 4, docs/experiments.md). One command:
+# run on past a clip's end into clips of the same action (run 4), and last the initial-pose generator
+# retrained alone with a learned mixture prior (run 7, docs/experiments.md). One command:
 #   motiongen train --config configs/glocal_cmu.yaml
 # Each phase's wall time here is in its comment (1 process x 2 threads). Fewer steps than
 # HumanAct12's: the session's time, not a choice made on any evaluation.
@@ -39,6 +40,10 @@ phases:
   - name: local  # 2.3 min
     model: {stage: local}
     train: {steps: 1500, seed: 1}
-  - name: joint  # 10.6 min; the shipped weights
+  - name: joint  # 10.6 min
     model: {stage: joint}
     train: {steps: 2500, lr: 3.0e-4, seed: 2}
+  - name: init  # 5.9 min (run 7); the shipped weights
+    # the initial-pose generator retrained afresh and alone, with a learned mixture prior
+    model: {stage: init, init_components: 10, initial_kl_weight: 1.0e-3}
+    train: {steps: 20000, lr: 1.0e-3, seed: 3, reinit: [init_encoder, init_decoder, init_prior]}

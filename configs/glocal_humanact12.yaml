@@ -45,7 +45,7 @@ phases:
   - name: joint  # 15.4 min (run 6)
     model: {stage: joint}
     train: {steps: 5000, lr: 3.0e-4, seed: 2}
-  - name: init  # 5.1 min (run 7); the shipped weights
+  - name: init  # 5.6 min (run 7); the shipped weights
     # the initial-pose generator retrained afresh and alone, with a learned mixture prior
     model: {stage: init, init_components: 10, initial_kl_weight: 1.0e-3}
     train: {steps: 20000, lr: 1.0e-3, seed: 3, reinit: [init_encoder, init_decoder, init_prior]}
