@@ -230,3 +230,26 @@ def test_init_mixture_picks_components_by_weight():
         GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).sample(
             torch.tensor([0, 1]), 13, noise={k: v for k, v in noise.items() if k != "u0"}
         )
+
+
+def test_prior_stage_fits_a_mixture_prior_to_the_frozen_posterior():
+    """stage prior: only GloGen's prior learns (its KL to the posterior's latents); sampling with a
+    mixture prior needs u, one uniform per key, and is repeatable."""
+    torch.manual_seed(0)
+    cfg = GlocalConfig(key_every=3, hidden=16, latent=4, local_hidden=16, stage="prior", prior_components=3)
+    m = GlocalNet(cfg, 24, 3, get_skeleton("smpl24"))
+    out = m({"motion": torch.randn(4, 13, 24, 3) * 0.1, "action": torch.tensor([0, 1, 2, 0])})
+    assert set(k for k in out if not k.startswith("_")) == {"kl"}
+    out["kl"].backward()
+    assert all((p.grad is not None) == n.startswith("prior.") for n, p in m.named_parameters())
+    m.config.stage = "joint"  # the other stages use the mixture's KL estimate too
+    assert torch.isfinite(m({"motion": torch.randn(2, 13, 24, 3) * 0.1, "action": torch.tensor([0, 1])})["kl"])
+    m.eval()
+    noise = m.make_noise(2, 13, torch.Generator().manual_seed(0))
+    assert noise["u"].shape == (2, m._num_keys(13))
+    x = m.sample(torch.tensor([0, 2]), 13, noise=noise)
+    assert x.shape == (2, 13, 24, 3) and torch.equal(x, m.sample(torch.tensor([0, 2]), 13, noise=noise))
+    other = {**noise, "u": 1 - noise["u"]}  # other components, other keys
+    assert not torch.allclose(x, m.sample(torch.tensor([0, 2]), 13, noise=other))
+    with pytest.raises(MotionGenError, match="noise needs u "):
+        m.sample(torch.tensor([0, 2]), 13, noise={k: v for k, v in noise.items() if k != "u"})

@@ -6,7 +6,8 @@ about where the body is, only how it moved: long samples do not drift out of the
 
     GloGen   key poses, autoregressive at 1/k of the frame rate, as a conditional VAE:
              posterior q(z_j | y_1..y_N, a)   bidirectional GRU over the whole key sequence
-             prior     p(z_j | y_<j, a)        GRU over the previous key
+             prior     p(z_j | y_<j, a)        GRU over the previous key (a Gaussian, or with
+                                                  `prior_components` K a mixture of K)
              decoder   y_j = y_{j-1} + D(y_{j-1}, z_j, a)  (residual on the body pose; dR_j direct)
              first key: from the given initial pose, or g(z_0, a) with z_0 ~ N(0, I), or with
              `init_components` K from a learned mixture of K Gaussians per class (a prior that
@@ -26,8 +27,9 @@ L_MF = mean_t ||V_t - V^_t||_2 over the motion flow V_t = X_{t+1} - X_t, on the 
 and on the dense frames for LocGen, plus the VAEs' KL terms (what keeps samples from one start
 diverse; LocGen's, if it has a latent, weighs `local_kl_weight`, by default `kl_weight`).
 `stage` picks what a training phase optimises: "global" (GloGen on real keys), "local" (LocGen
-on real keys), "joint" (both end to end: LocGen on GloGen's reconstructed keys) or "init" (the
-initial-pose generator alone, e.g. retrained afresh with `train.reinit` after the others).
+on real keys), "joint" (both end to end: LocGen on GloGen's reconstructed keys), "init" (the
+initial-pose generator alone) or "prior" (GloGen's prior alone, fitted to its frozen posterior):
+the last two retrain a part afresh with `train.reinit` after the others.
 
 Windows padded past a clip's end are masked (`data.pad_mask: true`): the model never learns that
 motion stops where a clip does. With `data.chain_clips: true` windows instead run on into other
@@ -59,7 +61,7 @@ class GlocalConfig:
     latent: int = 32
     local_hidden: int = 256
     local_latent: int = 0  # LocGen's latent per segment (0: a deterministic LocGen, as runs 1-2)
-    stage: Literal["global", "local", "joint", "init"] = "joint"  # what a training phase optimises
+    stage: Literal["global", "local", "joint", "init", "prior"] = "joint"  # what a training phase optimises
     joint_weight: float = 1.0  # l1 (L_J)
     flow_weight: float = 1.0  # l2 (L_MF)
     kl_weight: float = 1e-3
@@ -68,6 +70,7 @@ class GlocalConfig:
     local_max_logvar: float | None = 0.0  # the learned prior's log-variance is clamped above at this (None: never)
     initial_kl_weight: float = 1e-3
     init_components: int = 0  # the initial-pose generator's prior: K Gaussians per class, learned (0: N(0, I))
+    prior_components: int = 0  # GloGen's prior per key: a mixture of K Gaussians (0: one Gaussian)
     own_prediction_ratio: float = 0.5  # share of iterations that feed GloGen its own keys
     temperature: float = 1.0  # default sampling temperature; training ignores it
     local_temperature: float | None = None  # LocGen's noise scale alone (None: `temperature`)
@@ -82,6 +85,39 @@ def _norm(x: torch.Tensor) -> torch.Tensor:
 def _log_normal(z: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
     """log N(z; mu, e^logvar), diagonal, summed over the last dim."""
     return -0.5 * (logvar + (z - mu) ** 2 / logvar.exp() + math.log(2 * math.pi)).sum(-1)
+
+
+def _mixture_log_prob(z: torch.Tensor, logw: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
+    """log p(z) (...) under a mixture of diagonal Gaussians: log-weights (..., K), means and
+    log-variances (..., K, Z)."""
+    return torch.logsumexp(logw + _log_normal(z[..., None, :], mu, logvar), -1)
+
+
+def _mixture_pick(logw: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor, u: torch.Tensor):
+    """The component that u (...) in [0, 1) picks by the weights (inverse CDF): its mean and log-variance (..., Z)."""
+    cdf = logw.exp().cumsum(-1)
+    k = torch.searchsorted(cdf, u.clamp(0.0, 1.0)[..., None].contiguous()).clamp(max=cdf.shape[-1] - 1)
+    k = k[..., None].expand(*k.shape, mu.shape[-1])  # (..., 1, Z)
+    return mu.gather(-2, k).squeeze(-2), logvar.gather(-2, k).squeeze(-2)
+
+
+class MixtureGRU(nn.Module):
+    """GaussianGRU with a mixture head: per step the log-weights (B, T, K), means and log-variances
+    (B, T, K, Z) of K diagonal Gaussians (log-variances kept in [-10, 4])."""
+
+    def __init__(self, input_size: int, hidden: int, latent: int, components: int):
+        super().__init__()
+        self.K, self.Z = components, latent
+        self.embed = nn.Linear(input_size, hidden)
+        self.gru = nn.GRU(hidden, hidden, 1, batch_first=True)
+        self.out = nn.Linear(hidden, components * (1 + 2 * latent))
+
+    def forward(self, x: torch.Tensor, h: torch.Tensor | None = None):
+        y, h = self.gru(self.embed(x), h)
+        out = self.out(y)
+        logw = out[..., : self.K].log_softmax(-1)
+        mu, lv = out[..., self.K :].unflatten(-1, (self.K, 2 * self.Z)).chunk(2, -1)
+        return (logw, mu, lv.clamp(-10.0, 4.0)), h
 
 
 def _masked_mean(v: torch.Tensor, m: torch.Tensor) -> torch.Tensor:
@@ -124,7 +160,8 @@ class GlocalNet(MotionGenerator):
         self.post_embed = nn.Linear(D + C, H)
         self.post_gru = nn.GRU(H, H, 1, batch_first=True, bidirectional=True)
         self.post_out = nn.Linear(2 * H, 2 * Z)
-        self.prior = GaussianGRU(D + C, H, Z, 1)
+        Kp = cfg.prior_components
+        self.prior = MixtureGRU(D + C, H, Z, Kp) if Kp else GaussianGRU(D + C, H, Z, 1)
         self.dec_embed = nn.Linear(D + Z + C, H)
         self.dec_gru = nn.GRU(H, H, 2, batch_first=True)
         self.dec_out = nn.Linear(H, D)
@@ -171,10 +208,7 @@ class GlocalNet(MotionGenerator):
         if self.init_prior is None:
             kl0 = gaussian_kl(mu0, lv0, torch.zeros_like(mu0), torch.zeros_like(lv0))
         else:
-            logw, mu_k, lv_k = self._init_mixture(a)
-            log_q = _log_normal(z0, mu0, lv0)
-            log_p = torch.logsumexp(logw + _log_normal(z0[:, None], mu_k, lv_k), -1)
-            kl0 = log_q - log_p
+            kl0 = _log_normal(z0, mu0, lv0) - _mixture_log_prob(z0, *self._init_mixture(a))
         return {"init_joint": cfg.joint_weight * _norm(rec - P0).mean(),
                 "init_kl": cfg.initial_kl_weight * kl0.mean(), "_init_kl_raw": kl0.mean().detach()}  # fmt: skip
 
@@ -183,24 +217,36 @@ class GlocalNet(MotionGenerator):
         with a mixture prior u0 (B,) in [0, 1), which picks the component by its weights."""
         if self.init_prior is None:
             return self.init_decoder(torch.cat([eps0, a], -1))
-        logw, mu_k, lv_k = self._init_mixture(a)
-        cdf = logw.exp().cumsum(-1)
-        k = torch.searchsorted(cdf, u0.clamp(0.0, 1.0)[:, None]).clamp(max=cdf.shape[-1] - 1)[:, 0]
-        i = torch.arange(len(a), device=a.device)
-        z0 = mu_k[i, k] + eps0 * (0.5 * lv_k[i, k]).exp()
-        return self.init_decoder(torch.cat([z0, a], -1))
+        mu_k, lv_k = _mixture_pick(*self._init_mixture(a), u0)
+        return self.init_decoder(torch.cat([mu_k + eps0 * (0.5 * lv_k).exp(), a], -1))
 
     # ---- GloGen ----------------------------------------------------------------------------------
-    def _step(self, prev: torch.Tensor, a: torch.Tensor, hp, hd, eps: torch.Tensor | None, z=None):
-        """One key from the previous one (B, D): (prior mu, logvar), key, new hidden states, and the
-        latent it used (`z`, or mu + eps * std)."""
-        mu_p, lv_p, hp = self.prior(torch.cat([prev, a], -1)[:, None], hp)
+    def _prior(self, x: torch.Tensor, h=None):
+        """GloGen's prior over inputs x (B, T, D + C): its parameters per step, (mu, logvar) or with
+        `prior_components` (log-weights, mu, logvar), and the hidden state."""
+        if self.config.prior_components:
+            return self.prior(x, h)
+        mu, lv, h = self.prior(x, h)
+        return (mu, lv), h
+
+    def _prior_kl(self, z, mu, lv, prior) -> torch.Tensor:
+        """KL(q || p) per key: exact for one Gaussian, else estimated with the posterior's sample z."""
+        if len(prior) == 2:
+            return gaussian_kl(mu, lv, *prior)
+        return _log_normal(z, mu, lv) - _mixture_log_prob(z, *prior)
+
+    def _step(self, prev: torch.Tensor, a: torch.Tensor, hp, hd, eps: torch.Tensor | None, z=None, u=None):
+        """One key from the previous one (B, D): the prior's parameters, key, new hidden states, and
+        the latent it used (`z`, or mu + eps * std of the component `u` picks)."""
+        prior, hp = self._prior(torch.cat([prev, a], -1)[:, None], hp)
+        prior = tuple(p[:, 0] for p in prior)
         if z is None:
-            z = mu_p[:, 0] + eps * (0.5 * lv_p[:, 0]).exp()
+            mu_p, lv_p = prior if len(prior) == 2 else _mixture_pick(*prior, u)
+            z = mu_p + eps * (0.5 * lv_p).exp()
         y, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, a], -1))[:, None], hd)
         out = self.dec_out(y[:, 0])
         key = torch.cat([prev[:, : self.pose_dim] + out[:, : self.pose_dim], out[:, self.pose_dim :]], -1)
-        return (mu_p[:, 0], lv_p[:, 0]), key, hp, hd, z
+        return prior, key, hp, hd, z
 
     def _glogen_train(self, y: torch.Tensor, a: torch.Tensor, own: bool) -> tuple[torch.Tensor, torch.Tensor]:
         """Reconstructed keys 1..N-1 (B, N-1, D) given the real keys, and the KL per key (B, N-1)."""
@@ -211,11 +257,24 @@ class GlocalNet(MotionGenerator):
         z = mu + torch.randn_like(mu) * (0.5 * lv).exp()
         prev, hp, hd, keys, kls = y[:, 0], None, None, [], []
         for j in range(1, N):
-            (mu_p, lv_p), key, hp, hd, _ = self._step(prev, a, hp, hd, None, z[:, j])
-            kls.append(gaussian_kl(mu[:, j], lv[:, j], mu_p, lv_p))
+            prior, key, hp, hd, _ = self._step(prev, a, hp, hd, None, z[:, j])
+            kls.append(self._prior_kl(z[:, j], mu[:, j], lv[:, j], prior))
             keys.append(key)
             prev = key if own else y[:, j]
         return torch.stack(keys, 1), torch.stack(kls, 1)
+
+    def _prior_terms(self, y: torch.Tensor, a: torch.Tensor, kmask: torch.Tensor) -> dict[str, torch.Tensor]:
+        """stage prior: GloGen's prior alone, fitted to its frozen posterior's latents on real keys
+        (fed the real previous keys, so the whole sequence is one call)."""
+        N = y.shape[1]
+        c = a[:, None].expand(-1, N, -1)
+        with torch.no_grad():
+            h, _ = self.post_gru(self.post_embed(torch.cat([y, c], -1)))
+            mu, lv = self.post_out(h).chunk(2, -1)
+            z = mu + torch.randn_like(mu) * (0.5 * lv).exp()
+        prior, _ = self._prior(torch.cat([y[:, :-1], c[:, 1:]], -1))
+        kl = _masked_mean(self._prior_kl(z[:, 1:], mu[:, 1:], lv[:, 1:], prior), kmask[:, 1:])
+        return {"kl": kl, "_kl_raw": kl.detach()}
 
     # ---- LocGen ----------------------------------------------------------------------------------
     def _segment_inputs(self, P: torch.Tensor, root: torch.Tensor, a: torch.Tensor):
@@ -287,6 +346,8 @@ class GlocalNet(MotionGenerator):
         terms: dict[str, torch.Tensor] = {}
         if cfg.stage == "init":  # the initial-pose generator alone
             return self._init_terms(P[:, 0], a)
+        if cfg.stage == "prior":  # GloGen's prior alone
+            return self._prior_terms(y, a, kmask)
         init = self._init_terms(P[:, 0], a)  # the first key: the initial-pose generator (a CVAE on P_0)
         if cfg.stage in ("global", "joint"):
             own = bool(torch.rand(()) < cfg.own_prediction_ratio)
@@ -343,6 +404,8 @@ class GlocalNet(MotionGenerator):
             noise["eps_local"] = torch.randn(batch, N - 1, self.config.local_latent, generator=generator)
         if self.init_prior is not None:
             noise["u0"] = torch.rand(batch, generator=generator)
+        if self.config.prior_components:
+            noise["u"] = torch.rand(batch, N, generator=generator)
         return noise
 
     def _refreshed_states(self, prevs: list[torch.Tensor], zs: list[torch.Tensor], a: torch.Tensor):
@@ -350,7 +413,7 @@ class GlocalNet(MotionGenerator):
         (previous keys (B, D) and latents (B, Z)), in one call per network."""
         prev, z = torch.stack(prevs, 1), torch.stack(zs, 1)
         c = a[:, None].expand(-1, prev.shape[1], -1)
-        _, _, hp = self.prior(torch.cat([prev, c], -1))
+        _, hp = self._prior(torch.cat([prev, c], -1))
         _, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, c], -1)))
         return hp, hd
 
@@ -364,9 +427,12 @@ class GlocalNet(MotionGenerator):
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, keys), not {(B, N)}")
         if self.local_post is not None and tuple(noise.get("eps_local", torch.empty(0)).shape[:2]) != (B, N - 1):
             raise MotionGenError(f"noise needs eps_local of (batch, segments) {(B, N - 1)}")
+        if self.config.prior_components and tuple(noise.get("u", torch.empty(0)).shape) != (B, N):
+            raise MotionGenError(f"noise needs u of (batch, keys) {(B, N)}: GloGen's mixture components")
         if self.init_prior is not None and tuple(noise.get("u0", torch.empty(0)).shape) != (B,):
             raise MotionGenError(f"noise needs u0 of (batch,) {(B,)}: the initial pose's mixture component")
         eps, eps0 = temperature * noise["eps"].to(dev), temperature * noise["eps0"].to(dev)
+        u = noise["u"].to(dev) if self.config.prior_components else None
         a = nn.functional.one_hot(action.to(dev), self.num_classes).float()
         given_keys = 0
         if initial_pose is not None:
@@ -382,7 +448,7 @@ class GlocalNet(MotionGenerator):
         for j in range(1, N):
             if context_keys and j > context_keys and (j - 1) % context_keys == 0:
                 hp, hd = self._refreshed_states(prevs[-context_keys:], zs[-context_keys:], a)
-            _, key, hp, hd, zj = self._step(prev, a, hp, hd, eps[:, j])
+            _, key, hp, hd, zj = self._step(prev, a, hp, hd, eps[:, j], u=None if u is None else u[:, j])
             if context_keys:
                 prevs.append(prev)
                 zs.append(zj)
