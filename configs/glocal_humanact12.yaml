@@ -3,7 +3,7 @@
 # (the frames between keys) alone on real keys, then both end to end. 81-frame windows that run
 # on past a clip's end into clips of the same action (run 4), LocGen a conditional VAE with its
 # own KL weight and a prior learned from the keys (runs 5-6), and last the initial-pose generator
-# retrained alone with a learned mixture prior (run 7, docs/experiments.md). One command:
+# and GloGen's prior each retrained alone as learned mixtures (runs 7-8, docs/experiments.md). One command:
 #   motiongen train --config configs/glocal_humanact12.yaml
 # Each phase's wall time here is in its comment (1 process x 2 threads).
 data:
@@ -45,7 +45,11 @@ phases:
   - name: joint  # 15.4 min (run 6)
     model: {stage: joint}
     train: {steps: 5000, lr: 3.0e-4, seed: 2}
-  - name: init  # 5.6 min (run 7); the shipped weights
+  - name: init  # 5.6 min (run 7)
     # the initial-pose generator retrained afresh and alone, with a learned mixture prior
     model: {stage: init, init_components: 10, initial_kl_weight: 1.0e-3}
     train: {steps: 20000, lr: 1.0e-3, seed: 3, reinit: [init_encoder, init_decoder, init_prior]}
+  - name: prior  # 22.7 min (run 8); the shipped weights
+    # GloGen's prior retrained afresh and alone as a mixture, fitted to its frozen posterior
+    model: {stage: prior, prior_components: 10}
+    train: {seed: 4, reinit: [prior]}
