@@ -221,11 +221,12 @@ def test_init_mixture_picks_components_by_weight():
     a = torch.eye(3)[[0, 0]]
     seen = {}
     m.init_decoder = torch.nn.Identity()  # the latent itself, with the action after it
-    for u, mean in [(0.01, 5.0), (0.5, -5.0), (0.99, -5.0)]:
-        seen[u] = m._init_pose(a, torch.zeros(2, 4), torch.full((2,), u))[:, :4]
+    for u, mean in [(0.01, 5.0), (0.5, -5.0), (0.99, -5.0)]:  # picked at Phi(n) = u
+        n = torch.special.ndtri(torch.full((2,), u))
+        seen[u] = m._init_pose(a, torch.zeros(2, 4), n)[:, :4]
         assert torch.allclose(seen[u], torch.full((2, 4), mean))
     noise = GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).make_noise(2, 13, torch.Generator().manual_seed(0))
-    assert noise["u0"].shape == (2,) and ((noise["u0"] >= 0) & (noise["u0"] < 1)).all()
+    assert noise["u0"].shape == (2,)
     with pytest.raises(MotionGenError, match="u0"):
         GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).sample(
             torch.tensor([0, 1]), 13, noise={k: v for k, v in noise.items() if k != "u0"}
@@ -249,7 +250,7 @@ def test_prior_stage_fits_a_mixture_prior_to_the_frozen_posterior():
     assert noise["u"].shape == (2, m._num_keys(13))
     x = m.sample(torch.tensor([0, 2]), 13, noise=noise)
     assert x.shape == (2, 13, 24, 3) and torch.equal(x, m.sample(torch.tensor([0, 2]), 13, noise=noise))
-    other = {**noise, "u": 1 - noise["u"]}  # other components, other keys
+    other = {**noise, "u": -noise["u"]}  # other components, other keys
     assert not torch.allclose(x, m.sample(torch.tensor([0, 2]), 13, noise=other))
     with pytest.raises(MotionGenError, match="noise needs u "):
         m.sample(torch.tensor([0, 2]), 13, noise={k: v for k, v in noise.items() if k != "u"})

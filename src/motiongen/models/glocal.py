@@ -93,10 +93,13 @@ def _mixture_log_prob(z: torch.Tensor, logw: torch.Tensor, mu: torch.Tensor, log
     return torch.logsumexp(logw + _log_normal(z[..., None, :], mu, logvar), -1)
 
 
-def _mixture_pick(logw: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor, u: torch.Tensor):
-    """The component that u (...) in [0, 1) picks by the weights (inverse CDF): its mean and log-variance (..., Z)."""
+def _mixture_pick(logw: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor, n: torch.Tensor):
+    """The component that standard-normal noise n (...) picks by the weights (the inverse CDF at
+    Phi(n), uniform in [0, 1)): its mean and log-variance (..., Z). Normal noise, like every other
+    draw of the model, stays normal under `api.interpolate`'s variance-preserving blends."""
     cdf = logw.exp().cumsum(-1)
-    k = torch.searchsorted(cdf, u.clamp(0.0, 1.0)[..., None].contiguous()).clamp(max=cdf.shape[-1] - 1)
+    u = torch.special.ndtr(n)[..., None].contiguous()
+    k = torch.searchsorted(cdf, u).clamp(max=cdf.shape[-1] - 1)
     k = k[..., None].expand(*k.shape, mu.shape[-1])  # (..., 1, Z)
     return mu.gather(-2, k).squeeze(-2), logvar.gather(-2, k).squeeze(-2)
 
@@ -214,7 +217,7 @@ class GlocalNet(MotionGenerator):
 
     def _init_pose(self, a: torch.Tensor, eps0: torch.Tensor, u0: torch.Tensor | None) -> torch.Tensor:
         """A first pose (B, J*3) from the noise: eps0 (B, Z) already scaled by the temperature, and
-        with a mixture prior u0 (B,) in [0, 1), which picks the component by its weights."""
+        with a mixture prior u0 (B,), standard normal, which picks the component by its weights."""
         if self.init_prior is None:
             return self.init_decoder(torch.cat([eps0, a], -1))
         mu_k, lv_k = _mixture_pick(*self._init_mixture(a), u0)
@@ -403,9 +406,9 @@ class GlocalNet(MotionGenerator):
         if self.local_post is not None:
             noise["eps_local"] = torch.randn(batch, N - 1, self.config.local_latent, generator=generator)
         if self.init_prior is not None:
-            noise["u0"] = torch.rand(batch, generator=generator)
+            noise["u0"] = torch.randn(batch, generator=generator)
         if self.config.prior_components:
-            noise["u"] = torch.rand(batch, N, generator=generator)
+            noise["u"] = torch.randn(batch, N, generator=generator)
         return noise
 
     def _refreshed_states(self, prevs: list[torch.Tensor], zs: list[torch.Tensor], a: torch.Tensor):
