@@ -3,7 +3,7 @@
 # (the frames between keys) alone on real keys, then both end to end. 81-frame windows that run
 # on past a clip's end into clips of the same action (run 4), LocGen a conditional VAE with its
 # own KL weight and a prior learned from the keys (runs 5-6), and last the initial-pose generator
-# and GloGen's prior each retrained alone as learned mixtures (runs 7-8, docs/experiments.md). One command:
+# and GloGen's prior each retrained alone as learned mixtures (runs 7-9, docs/experiments.md). One command:
 #   motiongen train --config configs/glocal_humanact12.yaml
 # Each phase's wall time here is in its comment (1 process x 2 threads).
 data:
@@ -49,7 +49,13 @@ phases:
     # the initial-pose generator retrained afresh and alone, with a learned mixture prior
     model: {stage: init, init_components: 10, initial_kl_weight: 1.0e-3}
     train: {steps: 20000, lr: 1.0e-3, seed: 3, reinit: [init_encoder, init_decoder, init_prior]}
-  - name: prior  # 22.7 min (run 8); the shipped weights
+  - name: prior  # 22.7 min (run 8)
     # GloGen's prior retrained afresh and alone as a mixture, fitted to its frozen posterior
     model: {stage: prior, prior_components: 10}
     train: {seed: 4, reinit: [prior]}
+  - name: init2  # 6.0 min (run 9); the shipped weights
+    # the initial-pose generator retrained afresh once more, at KL weight 1e-4. Phase 4's is
+    # replaced; it stays because the shipped weights' recorded chain went through it (phase 5
+    # neither reads nor trains it, so without phase 4 the weights would come out the same)
+    model: {stage: init, initial_kl_weight: 1.0e-4}
+    train: {seed: 3, reinit: [init_encoder, init_decoder, init_prior]}
