@@ -68,34 +68,29 @@ def main() -> None:
     def real_keys_lerp(labels, length, seed):
         return (lerp(real_windows(labels, seed)) / gen.scale).numpy()[:, :length]
 
-    @torch.no_grad()
-    def real_keys_locgen(labels, length, seed):
-        x = real_windows(labels, seed)
-        _, P, root = m._keys(x)
-        a = onehot(labels)
+    def locgen(P, root, a, length, generator=None):  # LocGen between keys, its latents from its prior
         z = None
         if m.local_post is not None:
-            g = torch.Generator().manual_seed(seed)
-            eps = torch.randn(len(x), P.shape[1] - 1, m.config.local_latent, generator=g)
+            eps = torch.randn(len(P), P.shape[1] - 1, m.config.local_latent, generator=generator)
             mu, lv = m._local_prior(P, root, a, eps)
             z = mu + eps * (0.5 * lv).exp()
         return (m._dense(P, root, a, z) / gen.scale).numpy()[:, :length]
 
     @torch.no_grad()
+    def real_keys_locgen(labels, length, seed):
+        _, P, root = m._keys(real_windows(labels, seed))
+        return locgen(P, root, onehot(labels), length, torch.Generator().manual_seed(seed))
+
+    @torch.no_grad()
     def posterior_keys(labels, length, seed):  # GloGen fed its own keys, latents from its posterior
         x = real_windows(labels, seed)
-        y, P, root = m._keys(x)
+        y, _, root = m._keys(x)
         a = onehot(labels)
         torch.manual_seed(seed)
         keys, _ = m._glogen_train(y, a, own=True)
         full = torch.cat([y[:, :1], keys], 1)
         Pk, Rk = full[..., : m.pose_dim], full[..., m.pose_dim :].cumsum(1) + root[:, :1]
-        z = None
-        if m.local_post is not None:
-            eps = torch.randn(len(x), P.shape[1] - 1, m.config.local_latent)
-            mu, lv = m._local_prior(Pk, Rk, a, eps)
-            z = mu + eps * (0.5 * lv).exp()
-        return (m._dense(Pk, Rk, a, z) / gen.scale).numpy()[:, :length]
+        return locgen(Pk, Rk, a, length)  # (the global generator, seeded above)
 
     def real_start(labels, length, seed):
         init = real_windows(labels, seed)[:, :1]

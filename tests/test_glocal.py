@@ -221,9 +221,8 @@ def test_init_mixture_picks_components_by_weight():
     a = torch.eye(3)[[0, 0]]
     seen = {}
     m.init_decoder = torch.nn.Identity()  # the latent itself, with the action after it
-    for u, mean in [(0.01, 5.0), (0.5, -5.0), (0.99, -5.0)]:  # picked at Phi(n) = u
-        n = torch.special.ndtri(torch.full((2,), u))
-        seen[u] = m._init_pose(a, torch.zeros(2, 4), n)[:, :4]
+    for u, mean in [(0.01, 5.0), (0.5, -5.0), (0.99, -5.0)]:
+        seen[u] = m._init_pose(a, torch.zeros(2, 4), torch.full((2,), u))[:, :4]
         assert torch.allclose(seen[u], torch.full((2, 4), mean))
     noise = GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).make_noise(2, 13, torch.Generator().manual_seed(0))
     assert noise["u0"].shape == (2,)

@@ -116,11 +116,12 @@ def load_weights(model: torch.nn.Module, path: str | Path, keep: tuple[str, ...]
     except (FileNotFoundError, SafetensorError, OSError) as e:
         raise MotionGenError(f"{p / 'model.safetensors'}: unreadable weights ({e})") from None
     if keep:
-        unknown = [m for m in keep if not any(k == m or k.startswith(m + ".") for k in model.state_dict())]
+        modules = dict(model.named_modules())
+        unknown = [m for m in keep if m not in modules]
         if unknown:
             raise MotionGenError(f"train.reinit: the model has no module {', '.join(unknown)}")
-        own = {k: v for k, v in model.state_dict().items() if any(k == m or k.startswith(m + ".") for m in keep)}
-        state = {k: v for k, v in state.items() if not any(k == m or k.startswith(m + ".") for m in keep)} | own
+        own = {f"{m}.{k}": v for m in keep for k, v in modules[m].state_dict().items()}
+        state = {k: v for k, v in state.items() if not k.startswith(tuple(f"{m}." for m in keep))} | own
     try:
         model.load_state_dict(state, strict=True)
     except RuntimeError as e:

@@ -93,20 +93,26 @@ def _mixture_log_prob(z: torch.Tensor, logw: torch.Tensor, mu: torch.Tensor, log
     return torch.logsumexp(logw + _log_normal(z[..., None, :], mu, logvar), -1)
 
 
-def _mixture_pick(logw: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor, n: torch.Tensor):
-    """The component that standard-normal noise n (...) picks by the weights (the inverse CDF at
-    Phi(n), uniform in [0, 1)): its mean and log-variance (..., Z). Normal noise, like every other
-    draw of the model, stays normal under `api.interpolate`'s variance-preserving blends."""
+def _mixture_params(out: torch.Tensor, K: int, Z: int):
+    """A mixture head's output (..., K(1 + 2Z)) -> log-weights (..., K), means and log-variances
+    (..., K, Z) of K diagonal Gaussians (log-variances kept in [-10, 4])."""
+    mu, lv = out[..., K:].unflatten(-1, (K, 2 * Z)).chunk(2, -1)
+    return out[..., :K].log_softmax(-1), mu, lv.clamp(-10.0, 4.0)
+
+
+def _mixture_pick(logw: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor, u: torch.Tensor):
+    """The component that u (...) in [0, 1] picks by the weights (inverse CDF): its mean and
+    log-variance (..., Z). The model draws u as Phi(n) of standard-normal noise n, which, like
+    every other draw of the model, stays normal under `api.interpolate`'s variance-preserving blends."""
     cdf = logw.exp().cumsum(-1)
-    u = torch.special.ndtr(n)[..., None].contiguous()
-    k = torch.searchsorted(cdf, u).clamp(max=cdf.shape[-1] - 1)
+    k = torch.searchsorted(cdf, u[..., None].contiguous()).clamp(max=cdf.shape[-1] - 1)
     k = k[..., None].expand(*k.shape, mu.shape[-1])  # (..., 1, Z)
     return mu.gather(-2, k).squeeze(-2), logvar.gather(-2, k).squeeze(-2)
 
 
 class MixtureGRU(nn.Module):
     """GaussianGRU with a mixture head: per step the log-weights (B, T, K), means and log-variances
-    (B, T, K, Z) of K diagonal Gaussians (log-variances kept in [-10, 4])."""
+    (B, T, K, Z) of K diagonal Gaussians (`_mixture_params`)."""
 
     def __init__(self, input_size: int, hidden: int, latent: int, components: int):
         super().__init__()
@@ -117,10 +123,7 @@ class MixtureGRU(nn.Module):
 
     def forward(self, x: torch.Tensor, h: torch.Tensor | None = None):
         y, h = self.gru(self.embed(x), h)
-        out = self.out(y)
-        logw = out[..., : self.K].log_softmax(-1)
-        mu, lv = out[..., self.K :].unflatten(-1, (self.K, 2 * self.Z)).chunk(2, -1)
-        return (logw, mu, lv.clamp(-10.0, 4.0)), h
+        return _mixture_params(self.out(y), self.K, self.Z), h
 
 
 def _masked_mean(v: torch.Tensor, m: torch.Tensor) -> torch.Tensor:
@@ -195,11 +198,7 @@ class GlocalNet(MotionGenerator):
         """The first key's latent prior p(z_0 | a), a mixture of K diagonal Gaussians per class:
         log-weights (B, K), means and log-variances (B, K, Z). Linear in `a`, so blends of classes
         blend their parameters."""
-        K, Z = self.config.init_components, self.config.latent
-        out = self.init_prior(a)
-        logits, rest = out[:, :K], out[:, K:].unflatten(-1, (K, 2 * Z))
-        mu, lv = rest.chunk(2, -1)
-        return logits.log_softmax(-1), mu, lv.clamp(-10.0, 4.0)
+        return _mixture_params(self.init_prior(a), self.config.init_components, self.config.latent)
 
     def _init_terms(self, P0: torch.Tensor, a: torch.Tensor) -> dict[str, torch.Tensor]:
         """The initial-pose generator's loss on real first poses P0 (B, J*3): reconstruction and KL
@@ -217,7 +216,7 @@ class GlocalNet(MotionGenerator):
 
     def _init_pose(self, a: torch.Tensor, eps0: torch.Tensor, u0: torch.Tensor | None) -> torch.Tensor:
         """A first pose (B, J*3) from the noise: eps0 (B, Z) already scaled by the temperature, and
-        with a mixture prior u0 (B,), standard normal, which picks the component by its weights."""
+        with a mixture prior u0 (B,) in [0, 1], which picks the component by its weights."""
         if self.init_prior is None:
             return self.init_decoder(torch.cat([eps0, a], -1))
         mu_k, lv_k = _mixture_pick(*self._init_mixture(a), u0)
@@ -234,7 +233,7 @@ class GlocalNet(MotionGenerator):
 
     def _prior_kl(self, z, mu, lv, prior) -> torch.Tensor:
         """KL(q || p) per key: exact for one Gaussian, else estimated with the posterior's sample z."""
-        if len(prior) == 2:
+        if not self.config.prior_components:
             return gaussian_kl(mu, lv, *prior)
         return _log_normal(z, mu, lv) - _mixture_log_prob(z, *prior)
 
@@ -244,7 +243,7 @@ class GlocalNet(MotionGenerator):
         prior, hp = self._prior(torch.cat([prev, a], -1)[:, None], hp)
         prior = tuple(p[:, 0] for p in prior)
         if z is None:
-            mu_p, lv_p = prior if len(prior) == 2 else _mixture_pick(*prior, u)
+            mu_p, lv_p = _mixture_pick(*prior, u) if self.config.prior_components else prior
             z = mu_p + eps * (0.5 * lv_p).exp()
         y, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, a], -1))[:, None], hd)
         out = self.dec_out(y[:, 0])
@@ -435,7 +434,8 @@ class GlocalNet(MotionGenerator):
         if self.init_prior is not None and tuple(noise.get("u0", torch.empty(0)).shape) != (B,):
             raise MotionGenError(f"noise needs u0 of (batch,) {(B,)}: the initial pose's mixture component")
         eps, eps0 = temperature * noise["eps"].to(dev), temperature * noise["eps0"].to(dev)
-        u = noise["u"].to(dev) if self.config.prior_components else None
+        # the mixtures' component choices, uniform: Phi of their normal noise, for every key at once
+        u = torch.special.ndtr(noise["u"].to(dev)) if self.config.prior_components else None
         a = nn.functional.one_hot(action.to(dev), self.num_classes).float()
         given_keys = 0
         if initial_pose is not None:
@@ -444,7 +444,7 @@ class GlocalNet(MotionGenerator):
             given_keys = gy.shape[1]
             P0, root0 = gP[:, 0], groot[:, 0]
         else:
-            u0 = noise["u0"].to(dev) if self.init_prior is not None else None
+            u0 = torch.special.ndtr(noise["u0"].to(dev)) if self.init_prior is not None else None
             P0, root0 = self._init_pose(a, eps0, u0), torch.zeros(B, 3, device=dev)
         prev = torch.cat([P0, torch.zeros(B, 3, device=dev)], -1)
         keys, hp, hd, prevs, zs = [prev], None, None, [], []
