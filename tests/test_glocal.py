@@ -253,3 +253,29 @@ def test_prior_stage_fits_a_mixture_prior_to_the_frozen_posterior():
     assert not torch.allclose(x, m.sample(torch.tensor([0, 2]), 13, noise=other))
     with pytest.raises(MotionGenError, match="noise needs u "):
         m.sample(torch.tensor([0, 2]), 13, noise={k: v for k, v in noise.items() if k != "u"})
+
+
+def test_prior_latent_input_feeds_the_previous_latent_the_same_in_every_path():
+    """With prior_latent_input the prior reads z_{j-1}: the prior stage's one call over real keys
+    gives the same parameters as stepping key by key, and the previous latent changes them."""
+    torch.manual_seed(0)
+    cfg = GlocalConfig(key_every=3, hidden=16, latent=4, local_hidden=16, prior_components=3, prior_latent_input=True)
+    m = GlocalNet(cfg, 24, 3, get_skeleton("smpl24")).eval()
+    y, a = torch.randn(2, 5, m.key_dim), torch.eye(3)[[0, 2]]
+    zprev = torch.randn(2, 4, 4)
+    whole, _ = m._prior(y[:, :-1], zprev, a)
+    hp, hd, steps = None, None, []
+    for j in range(4):
+        prior, _, hp, hd, _ = m._step(y[:, j], zprev[:, j], a, hp, hd, None, z=torch.zeros(2, 4))
+        steps.append(prior)
+    for i, p in enumerate(whole):
+        assert torch.allclose(p, torch.stack([s[i] for s in steps], 1), atol=1e-5)
+    other, _ = m._prior(y[:, :-1], zprev + 1.0, a)
+    assert not torch.allclose(whole[1], other[1])
+    m.config.stage = "prior"
+    out = m({"motion": torch.randn(2, 13, 24, 3) * 0.1, "action": torch.tensor([0, 1])})
+    out["kl"].backward()
+    assert all((p.grad is not None) == n.startswith("prior.") for n, p in m.named_parameters())
+    noise = m.make_noise(2, 40, torch.Generator().manual_seed(0))
+    x = m.sample(torch.tensor([0, 2]), 40, noise=noise, context_keys=4)
+    assert x.shape == (2, 40, 24, 3) and torch.isfinite(x).all()

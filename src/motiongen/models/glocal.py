@@ -7,7 +7,8 @@ about where the body is, only how it moved: long samples do not drift out of the
     GloGen   key poses, autoregressive at 1/k of the frame rate, as a conditional VAE:
              posterior q(z_j | y_1..y_N, a)   bidirectional GRU over the whole key sequence
              prior     p(z_j | y_<j, a)        GRU over the previous key (a Gaussian, or with
-                                                  `prior_components` K a mixture of K)
+                                                  `prior_components` K a mixture of K; with
+                                                  `prior_latent_input` also over z_{j-1})
              decoder   y_j = y_{j-1} + D(y_{j-1}, z_j, a)  (residual on the body pose; dR_j direct)
              first key: from the given initial pose, or g(z_0, a) with z_0 ~ N(0, I), or with
              `init_components` K from a learned mixture of K Gaussians per class (a prior that
@@ -71,6 +72,7 @@ class GlocalConfig:
     initial_kl_weight: float = 1e-3
     init_components: int = 0  # the initial-pose generator's prior: K Gaussians per class, learned (0: N(0, I))
     prior_components: int = 0  # GloGen's prior per key: a mixture of K Gaussians (0: one Gaussian)
+    prior_latent_input: bool = False  # GloGen's prior also sees the previous key's latent z_{j-1} (zeros at j = 1)
     own_prediction_ratio: float = 0.5  # share of iterations that feed GloGen its own keys
     temperature: float = 1.0  # default sampling temperature; training ignores it
     local_temperature: float | None = None  # LocGen's noise scale alone (None: `temperature`)
@@ -166,8 +168,8 @@ class GlocalNet(MotionGenerator):
         self.post_embed = nn.Linear(D + C, H)
         self.post_gru = nn.GRU(H, H, 1, batch_first=True, bidirectional=True)
         self.post_out = nn.Linear(2 * H, 2 * Z)
-        Kp = cfg.prior_components
-        self.prior = MixtureGRU(D + C, H, Z, Kp) if Kp else GaussianGRU(D + C, H, Z, 1)
+        Kp, Dp = cfg.prior_components, D + C + (Z if cfg.prior_latent_input else 0)
+        self.prior = MixtureGRU(Dp, H, Z, Kp) if Kp else GaussianGRU(Dp, H, Z, 1)
         self.dec_embed = nn.Linear(D + Z + C, H)
         self.dec_gru = nn.GRU(H, H, 2, batch_first=True)
         self.dec_out = nn.Linear(H, D)
@@ -223,9 +225,12 @@ class GlocalNet(MotionGenerator):
         return self.init_decoder(torch.cat([mu_k + eps0 * (0.5 * lv_k).exp(), a], -1))
 
     # ---- GloGen ----------------------------------------------------------------------------------
-    def _prior(self, x: torch.Tensor, h=None):
-        """GloGen's prior over inputs x (B, T, D + C): its parameters per step, (mu, logvar) or with
+    def _prior(self, prev: torch.Tensor, zprev: torch.Tensor, a: torch.Tensor, h=None):
+        """GloGen's prior over the previous keys (B, T, D), their latents (B, T, Z; read only with
+        `prior_latent_input`) and the action (B, C): its parameters per step, (mu, logvar) or with
         `prior_components` (log-weights, mu, logvar), and the hidden state."""
+        parts = [prev, zprev] if self.config.prior_latent_input else [prev]
+        x = torch.cat([*parts, a[:, None].expand(-1, prev.shape[1], -1)], -1)
         if self.config.prior_components:
             return self.prior(x, h)
         mu, lv, h = self.prior(x, h)
@@ -237,10 +242,10 @@ class GlocalNet(MotionGenerator):
             return gaussian_kl(mu, lv, *prior)
         return _log_normal(z, mu, lv) - _mixture_log_prob(z, *prior)
 
-    def _step(self, prev: torch.Tensor, a: torch.Tensor, hp, hd, eps: torch.Tensor | None, z=None, u=None):
-        """One key from the previous one (B, D): the prior's parameters, key, new hidden states, and
-        the latent it used (`z`, or mu + eps * std of the component `u` picks)."""
-        prior, hp = self._prior(torch.cat([prev, a], -1)[:, None], hp)
+    def _step(self, prev: torch.Tensor, zprev: torch.Tensor, a: torch.Tensor, hp, hd, eps, z=None, u=None):
+        """One key from the previous one (B, D) and its latent (B, Z): the prior's parameters, key,
+        new hidden states, and the latent it used (`z`, or mu + eps * std of the component `u` picks)."""
+        prior, hp = self._prior(prev[:, None], zprev[:, None], a, hp)
         prior = tuple(p[:, 0] for p in prior)
         if z is None:
             mu_p, lv_p = _mixture_pick(*prior, u) if self.config.prior_components else prior
@@ -257,9 +262,10 @@ class GlocalNet(MotionGenerator):
         h, _ = self.post_gru(self.post_embed(torch.cat([y, c], -1)))
         mu, lv = self.post_out(h).chunk(2, -1)
         z = mu + torch.randn_like(mu) * (0.5 * lv).exp()
+        zprev = torch.cat([torch.zeros_like(z[:, :1]), z[:, 1:-1]], 1)  # z_{j-1}, zeros before key 1
         prev, hp, hd, keys, kls = y[:, 0], None, None, [], []
         for j in range(1, N):
-            prior, key, hp, hd, _ = self._step(prev, a, hp, hd, None, z[:, j])
+            prior, key, hp, hd, _ = self._step(prev, zprev[:, j - 1], a, hp, hd, None, z[:, j])
             kls.append(self._prior_kl(z[:, j], mu[:, j], lv[:, j], prior))
             keys.append(key)
             prev = key if own else y[:, j]
@@ -274,7 +280,8 @@ class GlocalNet(MotionGenerator):
             h, _ = self.post_gru(self.post_embed(torch.cat([y, c], -1)))
             mu, lv = self.post_out(h).chunk(2, -1)
             z = mu + torch.randn_like(mu) * (0.5 * lv).exp()
-        prior, _ = self._prior(torch.cat([y[:, :-1], c[:, 1:]], -1))
+        zprev = torch.cat([torch.zeros_like(z[:, :1]), z[:, 1:-1]], 1)  # z_{j-1}, zeros before key 1
+        prior, _ = self._prior(y[:, :-1], zprev, a)
         kl = _masked_mean(self._prior_kl(z[:, 1:], mu[:, 1:], lv[:, 1:], prior), kmask[:, 1:])
         return {"kl": kl, "_kl_raw": kl.detach()}
 
@@ -410,12 +417,12 @@ class GlocalNet(MotionGenerator):
             noise["u"] = torch.randn(batch, N, generator=generator)
         return noise
 
-    def _refreshed_states(self, prevs: list[torch.Tensor], zs: list[torch.Tensor], a: torch.Tensor):
+    def _refreshed_states(self, prevs: list[torch.Tensor], zprevs: list[torch.Tensor], zs: list[torch.Tensor], a):
         """GloGen's prior and decoder states after running from zero over the given keys' inputs
-        (previous keys (B, D) and latents (B, Z)), in one call per network."""
-        prev, z = torch.stack(prevs, 1), torch.stack(zs, 1)
+        (previous keys (B, D), their latents and the keys' own (B, Z)), in one call per network."""
+        prev, zprev, z = torch.stack(prevs, 1), torch.stack(zprevs, 1), torch.stack(zs, 1)
         c = a[:, None].expand(-1, prev.shape[1], -1)
-        _, hp = self._prior(torch.cat([prev, c], -1))
+        _, hp = self._prior(prev, zprev, a)
         _, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, c], -1)))
         return hp, hd
 
@@ -447,14 +454,18 @@ class GlocalNet(MotionGenerator):
             u0 = torch.special.ndtr(noise["u0"].to(dev)) if self.init_prior is not None else None
             P0, root0 = self._init_pose(a, eps0, u0), torch.zeros(B, 3, device=dev)
         prev = torch.cat([P0, torch.zeros(B, 3, device=dev)], -1)
-        keys, hp, hd, prevs, zs = [prev], None, None, [], []
+        zprev = torch.zeros(B, self.config.latent, device=dev)
+        keys, hp, hd, prevs, zprevs, zs = [prev], None, None, [], [], []
         for j in range(1, N):
             if context_keys and j > context_keys and (j - 1) % context_keys == 0:
-                hp, hd = self._refreshed_states(prevs[-context_keys:], zs[-context_keys:], a)
-            _, key, hp, hd, zj = self._step(prev, a, hp, hd, eps[:, j], u=None if u is None else u[:, j])
+                C = context_keys
+                hp, hd = self._refreshed_states(prevs[-C:], zprevs[-C:], zs[-C:], a)
+            _, key, hp, hd, zj = self._step(prev, zprev, a, hp, hd, eps[:, j], u=None if u is None else u[:, j])
             if context_keys:
                 prevs.append(prev)
+                zprevs.append(zprev)
                 zs.append(zj)
+            zprev = zj
             if j < given_keys:
                 key = gy[:, j]
             keys.append(key)
