@@ -279,3 +279,17 @@ def test_prior_latent_input_feeds_the_previous_latent_the_same_in_every_path():
     noise = m.make_noise(2, 40, torch.Generator().manual_seed(0))
     x = m.sample(torch.tensor([0, 2]), 40, noise=noise, context_keys=4)
     assert x.shape == (2, 40, 24, 3) and torch.isfinite(x).all()
+
+
+def test_causal_posterior_sees_no_later_key():
+    """posterior: causal -- z_j's posterior depends on keys 0..j only; the bidirectional one on all."""
+    torch.manual_seed(0)
+    for kind, leaks in [("causal", False), ("bidirectional", True)]:
+        m = GlocalNet(GlocalConfig(hidden=16, latent=4, posterior=kind), 24, 3, get_skeleton("smpl24"))
+        y, a = torch.randn(2, 6, m.key_dim), torch.eye(3)[[0, 2]]
+        later = y.clone()
+        later[:, 4:] += 1.0
+        mu, _, _, _ = m._posterior(y, a)
+        mu2, _, _, _ = m._posterior(later, a)
+        assert torch.allclose(mu[:, 4:], mu2[:, 4:]) is False
+        assert torch.allclose(mu[:, :4], mu2[:, :4]) is not leaks

@@ -6,6 +6,9 @@ about where the body is, only how it moved: long samples do not drift out of the
 
     GloGen   key poses, autoregressive at 1/k of the frame rate, as a conditional VAE:
              posterior q(z_j | y_1..y_N, a)   bidirectional GRU over the whole key sequence
+                                                  (with `posterior: causal` q(z_j | y_<=j, a), a
+                                                  forward GRU: z_j then carries no future plan
+                                                  that the prior would have to guess)
              prior     p(z_j | y_<j, a)        GRU over the previous key (a Gaussian, or with
                                                   `prior_components` K a mixture of K; with
                                                   `prior_latent_input` also over z_{j-1})
@@ -63,6 +66,7 @@ class GlocalConfig:
     local_hidden: int = 256
     local_latent: int = 0  # LocGen's latent per segment (0: a deterministic LocGen, as runs 1-2)
     stage: Literal["global", "local", "joint", "init", "prior"] = "joint"  # what a training phase optimises
+    posterior: Literal["bidirectional", "causal"] = "bidirectional"  # GloGen's posterior: whole sequence, or keys <= j
     joint_weight: float = 1.0  # l1 (L_J)
     flow_weight: float = 1.0  # l2 (L_MF)
     kl_weight: float = 1e-3
@@ -166,8 +170,9 @@ class GlocalNet(MotionGenerator):
         D = self.key_dim
         # GloGen
         self.post_embed = nn.Linear(D + C, H)
-        self.post_gru = nn.GRU(H, H, 1, batch_first=True, bidirectional=True)
-        self.post_out = nn.Linear(2 * H, 2 * Z)
+        both = cfg.posterior == "bidirectional"
+        self.post_gru = nn.GRU(H, H, 1, batch_first=True, bidirectional=both)
+        self.post_out = nn.Linear((2 if both else 1) * H, 2 * Z)
         Kp, Dp = cfg.prior_components, D + C + (Z if cfg.prior_latent_input else 0)
         self.prior = MixtureGRU(Dp, H, Z, Kp) if Kp else GaussianGRU(Dp, H, Z, 1)
         self.dec_embed = nn.Linear(D + Z + C, H)
@@ -255,14 +260,19 @@ class GlocalNet(MotionGenerator):
         key = torch.cat([prev[:, : self.pose_dim] + out[:, : self.pose_dim], out[:, self.pose_dim :]], -1)
         return prior, key, hp, hd, z
 
-    def _glogen_train(self, y: torch.Tensor, a: torch.Tensor, own: bool) -> tuple[torch.Tensor, torch.Tensor]:
-        """Reconstructed keys 1..N-1 (B, N-1, D) given the real keys, and the KL per key (B, N-1)."""
-        N = y.shape[1]
-        c = a[:, None].expand(-1, N, -1)
+    def _posterior(self, y: torch.Tensor, a: torch.Tensor):
+        """q(z_j | keys, a) for keys y (B, N, D): mu, logvar and a sample z (B, N, Z), and the
+        previous key's latents z_{j-1} for keys 1..N-1 (zeros before key 1)."""
+        c = a[:, None].expand(-1, y.shape[1], -1)
         h, _ = self.post_gru(self.post_embed(torch.cat([y, c], -1)))
         mu, lv = self.post_out(h).chunk(2, -1)
         z = mu + torch.randn_like(mu) * (0.5 * lv).exp()
-        zprev = torch.cat([torch.zeros_like(z[:, :1]), z[:, 1:-1]], 1)  # z_{j-1}, zeros before key 1
+        return mu, lv, z, torch.cat([torch.zeros_like(z[:, :1]), z[:, 1:-1]], 1)
+
+    def _glogen_train(self, y: torch.Tensor, a: torch.Tensor, own: bool) -> tuple[torch.Tensor, torch.Tensor]:
+        """Reconstructed keys 1..N-1 (B, N-1, D) given the real keys, and the KL per key (B, N-1)."""
+        N = y.shape[1]
+        mu, lv, z, zprev = self._posterior(y, a)
         prev, hp, hd, keys, kls = y[:, 0], None, None, [], []
         for j in range(1, N):
             prior, key, hp, hd, _ = self._step(prev, zprev[:, j - 1], a, hp, hd, None, z[:, j])
@@ -274,13 +284,8 @@ class GlocalNet(MotionGenerator):
     def _prior_terms(self, y: torch.Tensor, a: torch.Tensor, kmask: torch.Tensor) -> dict[str, torch.Tensor]:
         """stage prior: GloGen's prior alone, fitted to its frozen posterior's latents on real keys
         (fed the real previous keys, so the whole sequence is one call)."""
-        N = y.shape[1]
-        c = a[:, None].expand(-1, N, -1)
         with torch.no_grad():
-            h, _ = self.post_gru(self.post_embed(torch.cat([y, c], -1)))
-            mu, lv = self.post_out(h).chunk(2, -1)
-            z = mu + torch.randn_like(mu) * (0.5 * lv).exp()
-        zprev = torch.cat([torch.zeros_like(z[:, :1]), z[:, 1:-1]], 1)  # z_{j-1}, zeros before key 1
+            mu, lv, z, zprev = self._posterior(y, a)
         prior, _ = self._prior(y[:, :-1], zprev, a)
         kl = _masked_mean(self._prior_kl(z[:, 1:], mu[:, 1:], lv[:, 1:], prior), kmask[:, 1:])
         return {"kl": kl, "_kl_raw": kl.detach()}
