@@ -186,6 +186,18 @@ def test_reinit_keeps_fresh_weights_for_named_modules(tmp_path, humanact12_dir):
         train(_cfg("glocal", tmp_path / "d", humanact12_dir, *fresh, "train.reinit=[nope]"), quiet=True)
 
 
+def test_freeze_leaves_named_modules_untrained(tmp_path, humanact12_dir):
+    """train.freeze: those modules keep init_from's weights exactly while the rest train."""
+    train(_cfg("glocal", tmp_path / "a", humanact12_dir), quiet=True)
+    more = [f"train.init_from={tmp_path / 'a'}", "train.freeze=[init_encoder,init_decoder]", "train.weight_decay=0.1"]
+    train(_cfg("glocal", tmp_path / "b", humanact12_dir, *more), quiet=True)
+    a, b = _weights(tmp_path / "a"), _weights(tmp_path / "b")
+    assert all(torch.equal(a[k], b[k]) for k in a if k.startswith(("init_encoder.", "init_decoder.")))
+    assert not all(torch.equal(a[k], b[k]) for k in a if k.startswith("dec_"))
+    with pytest.raises(MotionGenError, match="freeze.*no module nope"):
+        train(_cfg("glocal", tmp_path / "c", humanact12_dir, "train.freeze=[nope]"), quiet=True)
+
+
 def test_same_seed_same_result_other_seed_differs(tmp_path, humanact12_dir):
     train(_cfg("a2m", tmp_path / "a", humanact12_dir), quiet=True)
     train(_cfg("a2m", tmp_path / "b", humanact12_dir), quiet=True)

@@ -47,6 +47,7 @@ class TrainConfig:
     eval_evaluator: str = ""  # the evaluator for it: a shipped name (humanact12, cmu) or a folder/file
     init_from: str = ""  # start from this checkpoint's weights (a shipped name or a folder), fresh optimiser
     reinit: tuple[str, ...] = ()  # with init_from: modules (name prefixes) that start from fresh weights instead
+    freeze: tuple[str, ...] = ()  # modules whose weights this phase leaves as they are (no gradient)
     discriminator_lr_ratio: float = 1.0  # adversarial steps: the discriminator's lr over the generator's
     image_pool: int = 0  # adversarial steps: past fakes kept for the discriminator (0: none)
     out_dir: str = "runs/default"

@@ -76,6 +76,16 @@ def warm_start(model: torch.nn.Module, init_from: str, facts: dict, reinit: tupl
     return parent
 
 
+def freeze(model: torch.nn.Module, names: tuple[str, ...]) -> None:
+    """train.freeze: the named modules' parameters get no gradient, so no step changes them."""
+    modules = dict(model.named_modules())
+    unknown = [m for m in names if m not in modules]
+    if unknown:
+        raise MotionGenError(f"train.freeze: the model has no module {', '.join(unknown)}")
+    for m in names:
+        modules[m].requires_grad_(False)
+
+
 EVAL_METRICS = ("fid", "accuracy", "diversity", "multimodality")
 
 
@@ -121,6 +131,7 @@ def train(
         parent = warm_start(model, cfg.train.init_from, facts, tuple(cfg.train.reinit)) if cfg.train.init_from else None
     if parent:
         meta["parent"] = parent
+    freeze(model, tuple(cfg.train.freeze))
     out = Path(cfg.train.out_dir)
     if getattr(model, "train_step", None) is None:  # fitted in closed form or by L-BFGS: no loop
         model.fit(ds)
