@@ -3,7 +3,8 @@
 # (the frames between keys) alone on real keys, then both end to end. 81-frame windows that run
 # on past a clip's end into clips of the same action (run 4), LocGen a conditional VAE with its
 # own KL weight and a prior learned from the keys (runs 5-6), and last the initial-pose generator
-# and GloGen's prior each retrained alone as learned mixtures (runs 7-9, docs/experiments.md). One command:
+# and GloGen's prior each retrained alone as learned mixtures (runs 7-9), and last GloGen retrained
+# with a causal posterior (run 11, docs/experiments.md). One command:
 #   motiongen train --config configs/glocal_humanact12.yaml
 # Each phase's wall time here is in its comment (1 process x 2 threads).
 data:
@@ -53,9 +54,19 @@ phases:
     # GloGen's prior retrained afresh and alone as a mixture, fitted to its frozen posterior
     model: {stage: prior, prior_components: 10}
     train: {seed: 4, reinit: [prior]}
-  - name: init2  # 6.0 min (run 9); the shipped weights
+  - name: init2  # 6.0 min (run 9)
     # the initial-pose generator retrained afresh once more, at KL weight 1e-4. Phase 4's is
     # replaced; it stays because the shipped weights' recorded chain went through it (phase 5
     # neither reads nor trains it, so without phase 4 the weights would come out the same)
     model: {stage: init, initial_kl_weight: 1.0e-4}
     train: {seed: 3, reinit: [init_encoder, init_decoder, init_prior]}
+  - name: global2  # 29.7 min (run 11); the shipped weights
+    # GloGen (posterior, prior, decoder) retrained afresh with a causal posterior q(z_j | keys <= j)
+    # and phase 5's mixture prior trained with it; the initial-pose generator held at phase 6's.
+    # Phase 5's prior and phase 1's GloGen are replaced (their phases stay: the recorded chain)
+    model: {stage: global, posterior: causal}
+    train:
+      steps: 12000
+      seed: 6
+      reinit: [post_embed, post_gru, post_out, prior, dec_embed, dec_gru, dec_out]
+      freeze: [init_encoder, init_decoder, init_prior]
