@@ -107,6 +107,16 @@ def read_meta(path: str | Path) -> dict:
         raise MotionGenError(f"{p / 'config.json'}: unreadable ({e})") from None
 
 
+def named_modules(model: torch.nn.Module, names: tuple[str, ...], option: str) -> dict[str, torch.nn.Module]:
+    """The model's modules of these names (as `model.named_modules()` calls them); a name it lacks
+    is a one-line error naming the option that asked for it."""
+    modules = dict(model.named_modules())
+    unknown = [m for m in names if m not in modules]
+    if unknown:
+        raise MotionGenError(f"{option}: the model has no module {', '.join(unknown)}")
+    return {m: modules[m] for m in names}
+
+
 def load_weights(model: torch.nn.Module, path: str | Path, keep: tuple[str, ...] = ()) -> torch.nn.Module:
     """Load a checkpoint's model.safetensors into `model`, strictly; one-line errors. The modules
     named in `keep` (name prefixes) keep the model's own weights, whether the file has them or not."""
@@ -116,11 +126,8 @@ def load_weights(model: torch.nn.Module, path: str | Path, keep: tuple[str, ...]
     except (FileNotFoundError, SafetensorError, OSError) as e:
         raise MotionGenError(f"{p / 'model.safetensors'}: unreadable weights ({e})") from None
     if keep:
-        modules = dict(model.named_modules())
-        unknown = [m for m in keep if m not in modules]
-        if unknown:
-            raise MotionGenError(f"train.reinit: the model has no module {', '.join(unknown)}")
-        own = {f"{m}.{k}": v for m in keep for k, v in modules[m].state_dict().items()}
+        modules = named_modules(model, keep, "train.reinit")
+        own = {f"{m}.{k}": v for m, module in modules.items() for k, v in module.state_dict().items()}
         state = {k: v for k, v in state.items() if not k.startswith(tuple(f"{m}." for m in keep))} | own
     try:
         model.load_state_dict(state, strict=True)

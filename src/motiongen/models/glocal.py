@@ -422,10 +422,11 @@ class GlocalNet(MotionGenerator):
             noise["u"] = torch.randn(batch, N, generator=generator)
         return noise
 
-    def _refreshed_states(self, prevs: list[torch.Tensor], zprevs: list[torch.Tensor], zs: list[torch.Tensor], a):
-        """GloGen's prior and decoder states after running from zero over the given keys' inputs
-        (previous keys (B, D), their latents and the keys' own (B, Z)), in one call per network."""
-        prev, zprev, z = torch.stack(prevs, 1), torch.stack(zprevs, 1), torch.stack(zs, 1)
+    def _refreshed_states(self, prevs: list[torch.Tensor], zs: list[torch.Tensor], a: torch.Tensor):
+        """GloGen's prior and decoder states after running from zero over the given keys' inputs:
+        previous keys (B, D) and, one longer, the latents (B, Z) from the one before the first key
+        to the last key's own; in one call per network."""
+        prev, zprev, z = torch.stack(prevs, 1), torch.stack(zs[:-1], 1), torch.stack(zs[1:], 1)
         c = a[:, None].expand(-1, prev.shape[1], -1)
         _, hp = self._prior(prev, zprev, a)
         _, hd = self.dec_gru(self.dec_embed(torch.cat([prev, z, c], -1)))
@@ -459,18 +460,15 @@ class GlocalNet(MotionGenerator):
             u0 = torch.special.ndtr(noise["u0"].to(dev)) if self.init_prior is not None else None
             P0, root0 = self._init_pose(a, eps0, u0), torch.zeros(B, 3, device=dev)
         prev = torch.cat([P0, torch.zeros(B, 3, device=dev)], -1)
-        zprev = torch.zeros(B, self.config.latent, device=dev)
-        keys, hp, hd, prevs, zprevs, zs = [prev], None, None, [], [], []
+        zprev = torch.zeros(B, self.config.latent, device=dev)  # the latent before key 1
+        keys, hp, hd, prevs, zs = [prev], None, None, [], [zprev]
         for j in range(1, N):
             if context_keys and j > context_keys and (j - 1) % context_keys == 0:
-                C = context_keys
-                hp, hd = self._refreshed_states(prevs[-C:], zprevs[-C:], zs[-C:], a)
-            _, key, hp, hd, zj = self._step(prev, zprev, a, hp, hd, eps[:, j], u=None if u is None else u[:, j])
+                hp, hd = self._refreshed_states(prevs[-context_keys:], zs[-context_keys - 1 :], a)
+            _, key, hp, hd, zprev = self._step(prev, zprev, a, hp, hd, eps[:, j], u=None if u is None else u[:, j])
             if context_keys:
                 prevs.append(prev)
-                zprevs.append(zprev)
-                zs.append(zj)
-            zprev = zj
+                zs.append(zprev)
             if j < given_keys:
                 key = gy[:, j]
             keys.append(key)

@@ -10,7 +10,7 @@ from typing import Callable
 import torch
 import torch.distributed as dist
 
-from motiongen.checkpoint import load_trainer_state, load_weights, read_meta, save_checkpoint
+from motiongen.checkpoint import load_trainer_state, load_weights, named_modules, read_meta, save_checkpoint
 from motiongen.data import load_dataset
 from motiongen.data.dataset import MotionDataset
 from motiongen.errors import MotionGenError
@@ -78,12 +78,8 @@ def warm_start(model: torch.nn.Module, init_from: str, facts: dict, reinit: tupl
 
 def freeze(model: torch.nn.Module, names: tuple[str, ...]) -> None:
     """train.freeze: the named modules' parameters get no gradient, so no step changes them."""
-    modules = dict(model.named_modules())
-    unknown = [m for m in names if m not in modules]
-    if unknown:
-        raise MotionGenError(f"train.freeze: the model has no module {', '.join(unknown)}")
-    for m in names:
-        modules[m].requires_grad_(False)
+    for module in named_modules(model, names, "train.freeze").values():
+        module.requires_grad_(False)
 
 
 EVAL_METRICS = ("fid", "accuracy", "diversity", "multimodality")
