@@ -123,6 +123,13 @@ def named_modules(model: torch.nn.Module, names: tuple[str, ...], option: str) -
     return {m: modules[m] for m in names}
 
 
+def check_finite_weights(state: dict[str, torch.Tensor], where: str) -> None:
+    """Weights with NaN or Inf make every output NaN: refused when read, as they are when written."""
+    for name, v in state.items():
+        if isinstance(v, torch.Tensor) and v.is_floating_point() and not torch.isfinite(v).all():
+            raise MotionGenError(f"{where}: weight {name} holds NaN or Inf (a broken checkpoint)")
+
+
 def load_weights(model: torch.nn.Module, path: str | Path, keep: tuple[str, ...] = ()) -> torch.nn.Module:
     """Load a checkpoint's model.safetensors into `model`, strictly; one-line errors. The modules
     named in `keep` (name prefixes) keep the model's own weights, whether the file has them or not."""
@@ -131,6 +138,7 @@ def load_weights(model: torch.nn.Module, path: str | Path, keep: tuple[str, ...]
         state = load_file(str(p / "model.safetensors"))
     except (FileNotFoundError, SafetensorError, OSError) as e:
         raise MotionGenError(f"{p / 'model.safetensors'}: unreadable weights ({e})") from None
+    check_finite_weights(state, str(p / "model.safetensors"))
     if keep:
         modules = named_modules(model, keep, "train.reinit")
         own = {f"{m}.{k}": v for m, module in modules.items() for k, v in module.state_dict().items()}

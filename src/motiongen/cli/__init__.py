@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -294,7 +295,13 @@ def _load_eval_data(args: argparse.Namespace, hint: str | None = None):
     from motiongen.metrics.protocol import evaluator_for
 
     ds = load_dataset(_data_path(args.data, hint))
-    return ds, evaluator_for(ds, args.evaluator)
+    ev = evaluator_for(ds, args.evaluator)
+    # FID needs a full-rank covariance of the real features, multimodality two clips of a class
+    need = ev.net.linear1.out_features + 1
+    if len(ds.clips) < need:
+        raise MotionGenError(f"{ds.source}: {len(ds.clips)} clips cannot be the real set: FID in the evaluator's "
+                             f"{need - 1} features needs at least {need}")  # fmt: skip
+    return ds, ev
 
 
 def _row_names(paths: list[str]) -> list[str]:
@@ -419,14 +426,25 @@ def _pick_row(data: dict, name: str | None, path: str, window: int | None = None
         wrows = rows[list(rows)[-1]] if name is None else rows.get(name)
         if wrows is None:
             raise MotionGenError(f"{path}: no source {name!r} (sources: {', '.join(map(repr, rows))})")
+        if not isinstance(wrows, list):
+            raise MotionGenError(f"{path}: source {name!r} holds no list of windows")
         if not 0 <= window < len(wrows):
             raise MotionGenError(f"{path}: no window {window} (it has {len(wrows)})")
         rows, name = [wrows[window]], None
+    if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+        raise MotionGenError(f"{path}: not a results file of `motiongen evaluate --out` (rows are not tables)")
     row = rows[-1] if name is None else next((r for r in rows if r.get("name") == name), None)  # default: the model
     if row is None:
         raise MotionGenError(f"{path}: no row {name!r} (rows: {', '.join(repr(r.get('name')) for r in rows)})")
-    if not isinstance(row.get("replications"), dict):
+    reps = row.get("replications")
+    if not isinstance(reps, dict) or not reps:
         raise MotionGenError(f"{path}: row {row.get('name')!r} has no per-replication values")
+    for metric, values in reps.items():  # each metric: a list of finite numbers, one per replication
+        ok = isinstance(values, list) and values and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values)
+        if not ok:
+            raise MotionGenError(f"{path}: row {row.get('name')!r}: {metric} is not a list of finite numbers "
+                                 "(one per replication)")  # fmt: skip
     return row
 
 
@@ -454,6 +472,8 @@ def cmd_compare(args: argparse.Namespace) -> None:
     for w in windows:
         rb, ro = _pick_row(base, args.base_row, args.base, w), _pick_row(other, args.row, args.other, w)
         diffs = paired_differences(rb["replications"], ro["replications"])
+        if not diffs:
+            raise MotionGenError(f"{args.other}: no metric in common with {args.base}")
         at = "" if w is None else f", frames {w * base['window']}-{(w + 1) * base['window']}"
         print(f"{ro['name']} minus {rb['name']}{at}, paired over {base.get('reps')} replications "
               "(*: 95% interval excludes 0)\n")  # fmt: skip

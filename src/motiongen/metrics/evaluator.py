@@ -15,7 +15,7 @@ from pathlib import Path
 
 import torch
 
-from motiongen.checkpoint import resolve_checkpoint
+from motiongen.checkpoint import check_finite_weights, resolve_checkpoint
 from motiongen.errors import MotionGenError
 from motiongen.models.evaluator import EvaluatorConfig, MotionEvaluator
 from motiongen.models.registry import load_checkpoint
@@ -72,6 +72,7 @@ def _check_state_dict(state: dict, num_joints: int, num_classes: int, where: str
     for k, shape in expected.items():
         if tuple(state[k].shape) != shape:
             raise MotionGenError(f"{where}: parameter {k} has shape {tuple(state[k].shape)}, expected {shape}")
+    check_finite_weights(state, where)
 
 
 def load_legacy_evaluator(path: str | Path, num_joints: int, num_classes: int) -> MotionEvaluator:

@@ -124,7 +124,7 @@ def paired_differences(base: dict[str, list[float]], other: dict[str, list[float
     for k in (k for k in base if k in other):
         a, b = np.asarray(base[k], dtype=np.float64), np.asarray(other[k], dtype=np.float64)
         if a.shape != b.shape:
-            raise MotionGenError(f"{k}: {len(b)} replications against {len(a)}; the rows are not paired")
+            raise MotionGenError(f"{k}: {b.size} values against {a.size}; the rows are not paired")
         d = b - a
         mean, half = mean_interval(d)
         out[k] = {"base": float(a.mean()), "other": float(b.mean()), "diff": mean, "interval": half, "reps": len(d),

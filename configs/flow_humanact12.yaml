@@ -1,0 +1,36 @@
+# motiongen's own generator on HumanAct12 (`--checkpoint flow_humanact12`): MotionFlow, a
+# few-step flow-matching transformer over 4-frame tokens (src/motiongen/models/flow.py), trained
+# on 60-frame windows with the padding of shorter clips masked out. One command:
+#   motiongen train --config configs/flow_humanact12.yaml
+# Wall time here in the phase's comment (1 process x 2 threads). Why each setting: docs/experiments.md.
+data:
+  path: ${MOTIONGEN_DATA}/humanact12
+  length: 60
+  scale: 1.0
+  pad_mask: true
+model:
+  name: flow
+  patch: 4
+  width: 192
+  layers: 4
+  heads: 4
+  ffn: 2
+  velocity_weight: 1.0
+  cond_drop: 0.1
+  prefix_prob: 0.5
+  max_prefix: 30
+  steps: 2
+  context: 20
+train:
+  batch_size: 128
+  lr: 5.0e-4
+  schedule: cosine
+  warmup_steps: 200
+  grad_clip: 1.0
+  weight_decay: 0.0
+  log_every: 100
+  ckpt_every: 1000
+  threads: 2
+  steps: 16000
+  seed: 0
+  out_dir: runs/flow_humanact12

@@ -1,0 +1,298 @@
+"""MotionFlow: motiongen's own action-to-motion generator, a few-step flow-matching transformer.
+
+A motion of T frames of J joints (root-offset positions, normalised per coordinate) is cut into
+tokens of `patch` frames (the time-downsampled representation: 60 frames -> 15 tokens), and a
+small transformer with adaptive layer norm (DiT, Peebles & Xie 2023) maps a noisy motion to the
+clean one:
+
+    x_t = t * x + (1 - t) * eps,   eps ~ N(0, I),   t ~ U(0, 1)        (rectified flow / flow matching)
+    x^  = f(x_t, t, action, known frames)                              (predicts the clean sample, as MDM)
+    loss = |x^ - x|^2 + velocity_weight * |diff(x^) - diff(x)|^2     (on the clip's own frames only)
+
+Sampling integrates the flow from noise (t = 0) to data (t = 1) in `steps` Euler steps, the
+velocity read off the predicted clean sample, v = (x^ - x_t) / (1 - t); the last step returns x^.
+Everything is batched: a call is `steps` transformer passes per window, never a loop over frames.
+
+- **Padding is masked, not learned.** A clip shorter than the window is one window of its own
+  length: the tokens past it are left out of attention and its padded frames out of the loss, so
+  the model never sees a motion stop because its clip ended (`data.pad_mask: true`).
+- **Known frames (inpainting).** Each frame's input carries, beside x_t, the frame's clean value
+  where it is known and a flag; in training a share `prefix_prob` of windows know their first
+  1..`max_prefix` frames. Sampling uses it for `initial_pose` and for long motion.
+- **Any length.** Up to the window, one call; beyond it, window after window, each knowing the
+  last `context` frames of the motion so far (root-offset to their first frame, as a training
+  window is), so frame 1,200 is made the way frame 60 is.
+- **Classifier-free guidance** (Ho & Salimans 2022; MDM): the action is dropped from a share
+  `cond_drop` of training windows; `guidance` w > 1 samples x^_u + w (x^_c - x^_u) (twice the work).
+- **Where clips end** (`ends`): "full" moves for every frame asked for; "data" draws each motion's
+  own length from its action's training clips (counted in `length_counts` as training runs),
+  generates that many frames and holds the last pose for the rest, as PROTOCOL §2 pads a real
+  clip shorter than the window. Only for motions no longer than the window.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from motiongen.errors import MotionGenError
+from motiongen.models.base import MotionGenerator, SampleOption
+from motiongen.models.registry import register_model
+from motiongen.skeleton import Skeleton
+
+
+@dataclass
+class FlowConfig:
+    name: str = "flow"
+    patch: int = 4  # frames per token
+    width: int = 256
+    layers: int = 4
+    heads: int = 4
+    ffn: int = 2  # the feed-forward layer's width, times `width`
+    window: int | None = None  # frames per call; None: the training data's length
+    velocity_weight: float = 1.0
+    cond_drop: float = 0.1  # share of windows trained without their action (for guidance)
+    prefix_prob: float = 0.5  # share of windows trained knowing their first frames
+    max_prefix: int = 30
+    # sampling defaults (sample, evaluate, the API); training ignores them
+    steps: int = 4
+    guidance: float = 1.0
+    context: int = 20  # frames of the motion so far that each later window knows
+    ends: Literal["full", "data"] = "full"
+
+
+def _check_steps(v: int, name: str) -> None:
+    if not 1 <= v <= 1000:
+        raise MotionGenError(f"{name} must be in 1..1000, not {v}")
+
+
+def _check_guidance(v: float, name: str) -> None:
+    if not (math.isfinite(v) and 0 <= v <= 20):
+        raise MotionGenError(f"{name} must be a number in 0..20, not {v}")
+
+
+def _check_ends(v: str, name: str) -> None:
+    if v not in ("full", "data"):
+        raise MotionGenError(f"{name} must be 'full' or 'data', not {v!r}")
+
+
+class Block(nn.Module):
+    """Pre-norm transformer block whose norms are shifted, scaled and gated by the condition (adaLN-zero)."""
+
+    def __init__(self, width: int, heads: int, ffn: int):
+        super().__init__()
+        self.heads = heads
+        self.norm1 = nn.LayerNorm(width, elementwise_affine=False)
+        self.qkv = nn.Linear(width, 3 * width)
+        self.proj = nn.Linear(width, width)
+        self.norm2 = nn.LayerNorm(width, elementwise_affine=False)
+        self.mlp = nn.Sequential(nn.Linear(width, ffn * width), nn.GELU(approximate="tanh"), nn.Linear(ffn * width, width))
+        self.ada = nn.Linear(width, 6 * width)
+        nn.init.zeros_(self.ada.weight)
+        nn.init.zeros_(self.ada.bias)
+
+    def forward(self, h: torch.Tensor, c: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
+        B, N, W = h.shape
+        s1, b1, g1, s2, b2, g2 = self.ada(c)[:, None].chunk(6, -1)
+        q, k, v = self.qkv(torch.addcmul(b1, self.norm1(h), 1 + s1)).view(B, N, 3, self.heads, -1).permute(2, 0, 3, 1, 4)
+        a = F.scaled_dot_product_attention(q, k, v, attn_mask=mask)
+        h = h + g1 * self.proj(a.transpose(1, 2).reshape(B, N, W))
+        return h + g2 * self.mlp(torch.addcmul(b2, self.norm2(h), 1 + s2))
+
+
+def timestep_features(t: torch.Tensor, dim: int) -> torch.Tensor:
+    """Sinusoidal features (B, dim) of flow times t (B,) in [0, 1]."""
+    half = dim // 2
+    freqs = torch.exp(-math.log(1000.0) * torch.arange(half, dtype=torch.float32, device=t.device) / half)
+    a = 1000.0 * t[:, None] * freqs[None]
+    return torch.cat([a.cos(), a.sin()], -1)
+
+
+@register_model("flow")
+class MotionFlow(MotionGenerator):
+    config_class = FlowConfig
+    train_step = "supervised"
+    supports_action_weights = True
+    sample_options = (
+        SampleOption("steps", int, "flow: Euler steps per window (default: the model's own)", _check_steps),
+        SampleOption("guidance", float, "flow: classifier-free guidance scale, 1 = none", _check_guidance),
+        SampleOption("context", int, "flow: frames each later window of a long motion knows",
+                     lambda v, n: _check_steps(v, n)),  # fmt: skip
+        SampleOption("ends", str, "flow: 'full' (moves to the last frame) or 'data' (own lengths as the "
+                     "training clips', the rest held as the protocol pads)", _check_ends),  # fmt: skip
+    )
+
+    @classmethod
+    def from_config(cls, cfg: FlowConfig, facts: dict) -> MotionFlow:
+        return cls(cfg, facts["num_joints"], facts["num_classes"], Skeleton.from_dict(facts["skeleton"]),
+                   int(cfg.window or facts["length"]))  # fmt: skip
+
+    def __init__(self, cfg: FlowConfig, num_joints: int, num_classes: int, skeleton: Skeleton, window: int):
+        super().__init__()
+        if cfg.width % cfg.heads or cfg.patch < 1 or window < cfg.patch:
+            raise MotionGenError(f"model: width {cfg.width} must divide by heads {cfg.heads}, and the window "
+                                 f"({window} frames) hold a patch ({cfg.patch})")  # fmt: skip
+        if not 0 <= cfg.max_prefix < window:
+            raise MotionGenError(f"model.max_prefix must be in 0..{window - 1}, not {cfg.max_prefix}")
+        self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
+        self.window, self.root = window, skeleton.root
+        D, P, W = num_joints * 3, cfg.patch, cfg.width
+        self.pose_dim, self.tokens = D, -(-window // P)
+        self.register_buffer("mean", torch.zeros(D))  # per coordinate, set from the first training batch
+        self.register_buffer("std", torch.ones(D))
+        self.register_buffer("stats_ready", torch.tensor(False))
+        self.register_buffer("length_counts", torch.zeros(num_classes, window))  # clips' own lengths (ends="data")
+        self.embed = nn.Linear(P * (2 * D + 1), W)
+        self.pos = nn.Parameter(0.02 * torch.randn(self.tokens, W))
+        self.action = nn.Embedding(num_classes + 1, W)  # the last row: no action (guidance)
+        self.time = nn.Sequential(nn.Linear(W, W), nn.SiLU(), nn.Linear(W, W))
+        self.blocks = nn.ModuleList(Block(W, cfg.heads, cfg.ffn) for _ in range(cfg.layers))
+        self.out_norm = nn.LayerNorm(W, elementwise_affine=False)
+        self.out_ada = nn.Linear(W, 2 * W)
+        self.out = nn.Linear(W, P * D)
+        for m in (self.out_ada, self.out):
+            nn.init.zeros_(m.weight)
+            nn.init.zeros_(m.bias)
+
+    # ---- the network -----------------------------------------------------------------------------
+    def denoise(self, xt, t, cond, known, known_mask, frames=None):
+        """Clean motion (B, T, D) from noisy xt (B, T, D) at times t (B,), conditions (B, W) (action
+        embeddings), known frames (B, T, D) where known_mask (B, T) is True; `frames` (B,) own lengths."""
+        B, T, D = xt.shape
+        P = self.config.patch
+        N = -(-T // P)
+        m = known_mask[..., None].to(xt.dtype)
+        inp = torch.cat([torch.where(known_mask[..., None], known, xt), known * m, m], -1)
+        if N * P != T:
+            inp = F.pad(inp, (0, 0, 0, N * P - T))
+        h = self.embed(inp.reshape(B, N, -1)) + self.pos[:N]
+        c = cond + self.time(timestep_features(t, h.shape[-1]))
+        mask = None
+        if frames is not None and bool((frames < T).any()):
+            tokens = -(-frames // P)
+            mask = (torch.arange(N, device=xt.device)[None] < tokens[:, None])[:, None, None]  # (B, 1, 1, N)
+        for block in self.blocks:
+            h = block(h, c, mask)
+        shift, scale = self.out_ada(c)[:, None].chunk(2, -1)
+        y = self.out(torch.addcmul(shift, self.out_norm(h), 1 + scale)).reshape(B, N * P, D)[:, :T]
+        return torch.where(known_mask[..., None], known, y)
+
+    def _cond(self, action: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
+        if weights is not None:
+            return weights.to(self.action.weight.dtype) @ self.action.weight[: self.num_classes]
+        return self.action(action)
+
+    def normalize(self, motion: torch.Tensor) -> torch.Tensor:
+        return (motion.flatten(-2) - self.mean) / self.std
+
+    def denormalize(self, x: torch.Tensor) -> torch.Tensor:
+        return (x * self.std + self.mean).unflatten(-1, (self.num_joints, 3))
+
+    # ---- training --------------------------------------------------------------------------------
+    def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """Loss terms for motion (B, T, J, 3) root-offset, action (B,), optional mask (B, T) of real frames."""
+        cfg = self.config
+        motion, action = batch["motion"], batch["action"]
+        B, T = motion.shape[:2]
+        if T > self.window:
+            raise MotionGenError(f"training windows of {T} frames exceed the model's window ({self.window})")
+        own = batch.get("mask", torch.ones(B, T, dtype=torch.bool, device=motion.device))
+        frames = own.sum(1).clamp(min=1)
+        if not bool(self.stats_ready):  # data-dependent initialisation (as ActNorm): the first batch's own frames
+            flat = motion.flatten(-2)[own]
+            self.mean.copy_(flat.mean(0))
+            self.std.copy_(flat.std(0).clamp(min=1e-3))
+            self.stats_ready.fill_(True)
+        with torch.no_grad():
+            self.length_counts.index_put_((action, frames - 1), torch.ones(B, device=motion.device), accumulate=True)
+        x = self.normalize(motion)
+        t = torch.rand(B, device=x.device)
+        xt = t[:, None, None] * x + (1 - t[:, None, None]) * torch.randn_like(x)
+        k = torch.randint(1, cfg.max_prefix + 1, (B,), device=x.device) if cfg.max_prefix else torch.zeros(B, dtype=torch.long, device=x.device)
+        k = torch.where(torch.rand(B, device=x.device) < cfg.prefix_prob, torch.minimum(k, frames - 1), 0)
+        known_mask = torch.arange(T, device=x.device)[None] < k[:, None]
+        drop = torch.rand(B, device=x.device) < cfg.cond_drop
+        cond = self.action(torch.where(drop, self.num_classes, action))
+        pred = self.denoise(xt, t, cond, x, known_mask, frames)
+        w = (own & ~known_mask).to(x.dtype)
+        terms = {"recon": ((pred - x) ** 2).mean(-1).mul(w).sum() / w.sum().clamp(min=1)}
+        if cfg.velocity_weight:
+            wv = w[:, 1:] * own[:, :-1]
+            err = ((pred.diff(dim=1) - x.diff(dim=1)) ** 2).mean(-1)
+            terms["velocity"] = cfg.velocity_weight * err.mul(wv).sum() / wv.sum().clamp(min=1)
+        return terms
+
+    # ---- generation ------------------------------------------------------------------------------
+    def make_noise(self, batch: int, length: int, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
+        """All the randomness of `sample`: each frame's starting noise, and each motion's draw of its own length."""
+        return {"eps": torch.randn(batch, length, self.pose_dim, generator=generator),
+                "u": torch.rand(batch, generator=generator)}  # fmt: skip
+
+    def _flow(self, eps, cond, uncond, known, known_mask, frames, steps, guidance):
+        """Integrate noise eps (B, T, D) to a clean motion in `steps` Euler steps."""
+        B = len(eps)
+        x = eps
+        for i in range(steps):
+            t = torch.full((B,), i / steps, device=eps.device)
+            if uncond is None:
+                pred = self.denoise(x, t, cond, known, known_mask, frames)
+            else:  # guidance: both conditions in one batch
+                both = self.denoise(torch.cat([x, x]), torch.cat([t, t]), torch.cat([cond, uncond]),
+                                    torch.cat([known, known]), torch.cat([known_mask, known_mask]),
+                                    None if frames is None else torch.cat([frames, frames]))  # fmt: skip
+                pc, pu = both.chunk(2)
+                pred = pu + guidance * (pc - pu)
+            if i == steps - 1:
+                return pred
+            x = x + (pred - x) / (steps - i)  # dt / (1 - t) with dt = 1 / steps, t = i / steps
+        return x
+
+    def _own_lengths(self, action: torch.Tensor, u: torch.Tensor, length: int) -> torch.Tensor:
+        """Each motion's own length (B,), drawn by u from its action's training clip lengths, at most `length`."""
+        counts = self.length_counts[action]
+        if bool((counts.sum(1) == 0).any()):
+            raise MotionGenError("ends='data': this checkpoint has no clip lengths recorded for some action")
+        cdf = counts.cumsum(1) / counts.sum(1, keepdim=True)
+        drawn = (cdf < u[:, None]).sum(1) + 1
+        return drawn.clamp(max=length)
+
+    def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, context, ends):
+        B, D, L = len(action), self.pose_dim, length
+        dev = self.mean.device
+        noise = noise or self.make_noise(B, L, generator)
+        if tuple(noise["eps"].shape[:2]) != (B, L):
+            raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, frames), not {(B, L)}")
+        eps = noise["eps"].to(dev)
+        cond = self._cond(action.to(dev), action_weights)
+        uncond = None if guidance == 1 else self.action.weight[-1].expand(B, -1)
+        frames = None
+        if ends == "data" and L <= self.window:
+            frames = self._own_lengths(action.to(dev), noise["u"].to(dev), L)
+        out = torch.zeros(B, L, self.num_joints, 3, device=dev)
+        n = 0
+        if initial_pose is not None:
+            n = initial_pose.shape[1]
+            out[:, :n] = initial_pose.to(dev)
+        first = True
+        while n < L:
+            c = min(n, self.config.max_prefix if first else context, self.window - self.config.patch)
+            w = min(self.window, c + L - n)
+            origin = out[:, n - c : n - c + 1, self.root : self.root + 1] if c else out.new_zeros(B, 1, 1, 3)
+            known = out.new_zeros(B, w, D)
+            if c:
+                known[:, :c] = self.normalize(out[:, n - c : n] - origin)
+            known_mask = (torch.arange(w, device=dev) < c)[None].expand(B, -1)
+            x = self._flow(eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames, steps, guidance)
+            out[:, n : n + w - c] = self.denormalize(x[:, c:]) + origin
+            n += w - c
+            first = False
+        if frames is not None:  # hold each motion's last own frame, as the protocol pads a short clip
+            last = out[torch.arange(B, device=dev), frames - 1]
+            held = torch.arange(L, device=dev)[None] >= frames[:, None]
+            out = torch.where(held[..., None, None], last[:, None], out)
+        return out

@@ -1,0 +1,143 @@
+"""MotionFlow's own behaviour (the generator mixin covers the interface): padding masked out of
+training, any length in one call, long motion window by window, clip ends as the data's, guidance,
+fixed noise, and a tiny model that learns something."""
+
+import numpy as np
+import pytest
+import torch
+
+from motiongen.errors import MotionGenError
+from motiongen.models.flow import FlowConfig, MotionFlow
+from motiongen.skeleton import get_skeleton
+
+
+def _model(window=16, **kw):
+    torch.manual_seed(0)
+    cfg = FlowConfig(width=32, layers=1, heads=2, max_prefix=6, context=4, **kw)
+    return MotionFlow(cfg, 24, 3, get_skeleton("smpl24"), window)
+
+
+def _live(m):
+    """Random weights everywhere (a fresh model's output layers start at zero: its motion would be all zeros)."""
+    torch.manual_seed(2)
+    for p in m.parameters():
+        torch.nn.init.normal_(p, std=0.2)
+    return m.eval()
+
+
+def _batch(B=4, T=16, own=(16, 9, 5, 16)):
+    torch.manual_seed(1)
+    motion = torch.randn(B, T, 24, 3) * 0.1
+    mask = torch.arange(T)[None] < torch.tensor(own)[:, None]
+    return {"motion": motion, "action": torch.tensor([0, 1, 2, 0])[:B], "mask": mask}
+
+
+def _loss(m, batch, seed=0):
+    torch.manual_seed(seed)
+    return sum(v for v in m(batch).values())
+
+
+def test_padding_is_masked_out_of_the_loss():
+    """What lies past a clip's own frames changes nothing: not the loss, not the gradients."""
+    m = _model()
+    m(_batch())  # the first batch sets the normalisation statistics
+    a = _batch()
+    b = {**a, "motion": a["motion"].clone()}
+    b["motion"][1, 9:] = 5.0  # padding of clip 1 and 2 replaced by anything
+    b["motion"][2, 5:] = -3.0
+    la, lb = _loss(m, a), _loss(m, b)
+    assert torch.allclose(la, lb)
+    c = {**a, "motion": a["motion"].clone()}
+    c["motion"][1, 3] += 1.0  # an own frame does change it
+    assert not torch.allclose(la, _loss(m, c))
+
+
+def test_training_counts_own_lengths_and_sets_statistics_once():
+    m = _model()
+    m(_batch())
+    assert bool(m.stats_ready) and m.length_counts.sum() == 4
+    assert m.length_counts[1, 8] == 1 and m.length_counts[2, 4] == 1 and m.length_counts[0, 15] == 2
+    mean = m.mean.clone()
+    m({**_batch(), "motion": _batch()["motion"] + 1})
+    assert torch.equal(m.mean, mean)
+
+
+@pytest.mark.parametrize("length", [1, 3, 16, 17, 40, 241])
+def test_any_length_in_one_call(length):
+    m = _model().eval()
+    x = m.sample(torch.tensor([0, 2]), length, seed=0)
+    assert x.shape == (2, length, 24, 3) and torch.isfinite(x).all()
+
+
+def test_long_motion_continues_from_the_tail_of_the_motion_so_far():
+    """Frames past the first window come from windows that know the previous `context` frames:
+    a motion's first window is the same whatever its length, and changing the noise of late frames
+    leaves the early ones alone."""
+    m = _live(_model())
+    a = torch.tensor([0, 1])
+    noise = m.make_noise(2, 60, torch.Generator().manual_seed(0))
+    long = m.sample(a, 60, noise=noise)
+    short = m.sample(a, 16, noise={"eps": noise["eps"][:, :16], "u": noise["u"]})
+    assert torch.allclose(long[:, :16], short, atol=1e-5)
+    other = {**noise, "eps": noise["eps"].clone()}
+    other["eps"][:, 40:] = torch.randn(2, 20, 72)
+    again = m.sample(a, 60, noise=other)
+    assert torch.allclose(again[:, :40], long[:, :40], atol=1e-5) and not torch.allclose(again, long)
+
+
+def test_initial_frames_are_kept_and_the_rest_generated():
+    m = _live(_model())
+    init = torch.randn(2, 5, 24, 3) * 0.1
+    x = m.sample(torch.tensor([0, 1]), 30, seed=0, initial_pose=init)
+    assert torch.equal(x[:, :5], init) and not torch.allclose(x[:, 5:10], init[:, -1:].expand(-1, 5, -1, -1))
+
+
+def test_ends_data_holds_after_each_motions_own_length():
+    m = _model()
+    m(_batch(own=(16, 9, 5, 16)))  # action 0: 16 frames, 1: 9, 2: 5
+    counts = m.length_counts.clone()
+    _live(m).length_counts.copy_(counts)
+    x = m.sample(torch.tensor([0, 1, 2]), 16, seed=0, ends="data")
+    for b, own in enumerate((16, 9, 5)):
+        held = x[b, own - 1 :]
+        assert torch.allclose(held, held[:1].expand_as(held))
+        assert own == 16 or not torch.allclose(x[b, own - 2], x[b, own - 1])
+    fresh = _model().eval()
+    with pytest.raises(MotionGenError, match="no clip lengths"):
+        fresh.sample(torch.tensor([0]), 8, seed=0, ends="data")
+
+
+def test_guidance_and_steps_change_the_sample_and_are_checked():
+    m = _live(_model())
+    a = torch.tensor([0, 1])
+    base = m.sample(a, 8, seed=0)
+    assert not torch.allclose(base, m.sample(a, 8, seed=0, guidance=2.0))
+    assert not torch.allclose(base, m.sample(a, 8, seed=0, steps=5))
+    for opt, bad in (("steps", 0), ("guidance", float("nan")), ("ends", "maybe"), ("context", 0)):
+        with pytest.raises(MotionGenError, match=opt):
+            m.sample(a, 8, seed=0, **{opt: bad})
+
+
+def test_blends_of_actions():
+    m = _live(_model())
+    w = torch.tensor([[1.0, 0.0, 0.0], [0.5, 0.5, 0.0]])
+    x = m.sample(torch.tensor([0, 0]), 8, seed=0, action_weights=w)
+    one = m.sample(torch.tensor([0]), 8, noise={k: v[:1] for k, v in m.make_noise(2, 8, torch.Generator().manual_seed(0)).items()})
+    assert torch.allclose(x[:1], one, atol=1e-5)
+
+
+def test_a_tiny_model_learns_to_denoise():
+    """On one repeated motion per action, 150 steps bring the loss well below where it started:
+    the loss can fail."""
+    from motiongen.training.config import TrainConfig
+    from motiongen.training.steps import SupervisedStep
+
+    m = _model(prefix_prob=0.0, cond_drop=0.0)
+    t = torch.linspace(0, 1, 16)[None, :, None, None]
+    motion = (torch.sin(6 * t + torch.arange(3.0)[:, None, None, None]) * torch.ones(3, 16, 24, 3) * 0.3)
+    batch = {"motion": motion.repeat(4, 1, 1, 1), "action": torch.arange(3).repeat(4)}
+    step = SupervisedStep(m, m, TrainConfig(lr=3e-3, steps=150))
+    first = np.mean([step.run(batch)["loss"] for _ in range(5)])
+    for _ in range(140):
+        logs = step.run(batch)
+    assert logs["loss"] < 0.3 * first
