@@ -2,7 +2,7 @@
 # few-step flow-matching transformer over 4-frame tokens (src/motiongen/models/flow.py), trained
 # on 60-frame windows with the padding of shorter clips masked out. One command:
 #   motiongen train --config configs/flow_humanact12.yaml
-# Wall time here in the phase's comment (1 process x 2 threads). Why each setting: docs/experiments.md.
+# Wall time here in the run's comment (1 process x 2 threads). Why each setting: docs/experiments.md.
 data:
   path: ${MOTIONGEN_DATA}/humanact12
   length: 60
@@ -19,6 +19,8 @@ model:
   cond_drop: 0.1
   prefix_prob: 0.5
   max_prefix: 30
+  shortcut: true
+  shortcut_share: 0.25
   steps: 2
   context: 20
 train:
@@ -31,6 +33,6 @@ train:
   log_every: 100
   ckpt_every: 1000
   threads: 2
-  steps: 16000
+  steps: 12000
   seed: 0
   out_dir: runs/flow_humanact12

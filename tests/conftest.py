@@ -47,18 +47,28 @@ def _private_cache(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("MOTIONGEN_CACHE", str(tmp_path_factory.mktemp("cache")))
 
 
-@pytest.fixture
-def humanact12_dir(tmp_path: Path) -> Path:
-    """A HumanAct12-style folder: 3 classes x 3 clips."""
-    d = tmp_path / "humanact12"
+def write_humanact12(d: Path, per_class: int = 3) -> Path:
+    """A HumanAct12-style folder: 3 classes (warm_up, walk, sit) x `per_class` clips of 30, 47, 64 frames."""
     d.mkdir()
     k = 0
     for code in ("0101", "0203", "0702"):
-        for r in range(3):
-            T = 30 + 17 * r
+        for r in range(per_class):
+            T = 30 + 17 * (r % 3)
             np.save(d / f"P01G01R{r + 1:02d}F0001T{T:04d}A{code}.npy", random_motion("smpl24", T, k).astype(np.float64))
             k += 1
     return d
+
+
+@pytest.fixture
+def humanact12_dir(tmp_path: Path) -> Path:
+    """A HumanAct12-style folder: 3 classes x 3 clips."""
+    return write_humanact12(tmp_path / "humanact12")
+
+
+@pytest.fixture
+def eval_dir(tmp_path: Path) -> Path:
+    """The same classes x 11 clips: a real set large enough for FID in 30 features (at least 31 clips)."""
+    return write_humanact12(tmp_path / "humanact12_eval", per_class=11)
 
 
 @pytest.fixture

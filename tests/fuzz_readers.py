@@ -187,26 +187,110 @@ def target_checkpoint(data) -> None:
     _expect_clean(load_checkpoint, d)
 
 
-def target_cli(data) -> None:
-    """Random argv: main() returns an exit code (0, 1, 2 for argparse's usage errors), never raises."""
+def _run_cli(argv: list[str]) -> tuple[int, str]:
+    """main(argv)'s exit code and stderr; an internal error (a bug of ours) is a failure."""
     import contextlib
 
     from motiongen.cli import main
 
+    err = io.StringIO()
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as e:  # --help
+            code = e.code
+    text = err.getvalue()
+    assert "internal error" not in text and "Traceback" not in text, f"{argv}: {text}"
+    assert code in (0, 1, 130, None), f"{argv}: exit {code}: {text}"
+    assert code != 1 or text.count("\n") == 1, f"{argv}: not one line: {text!r}"
+    return code or 0, text
+
+
+def target_cli(data) -> None:
+    """Random argv: one line or success, never an internal error or a traceback."""
     tokens = st.sampled_from(["sample", "evaluate", "render", "data", "info", "convert", "view", "compare", "train",
                               "--num", "--length", "--seed", "--out", "--max", "--every", "--fps", "--reps", "-1",
                               "0", "1e9", "nan", "x", str(WORK / "none.npz"), "--temperature", "--windows"])  # fmt: skip
-    argv = data.draw(st.lists(tokens, min_size=1, max_size=6))
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        try:
-            code = main(argv)
-        except SystemExit as e:  # argparse: usage errors and --help
-            code = e.code
-    assert code in (0, 1, 2, None)
+    _run_cli(data.draw(st.lists(tokens, min_size=1, max_size=6)))
+
+
+def _small_motion_file() -> Path:
+    """A valid 2-motion, 6-frame HumanAct12 motion file (made once)."""
+    f = WORK / "small.npz"
+    if not f.exists():
+        from motiongen.data import save_motions
+        from motiongen.skeleton import get_skeleton
+
+        rng = np.random.default_rng(0)
+        save_motions(f, rng.normal(scale=0.3, size=(2, 6, 24, 3)), np.array([0, 1]), ["walk", "run"],
+                     get_skeleton("smpl24"), 20.0)  # fmt: skip
+    return f
+
+
+NUMBERS = st.sampled_from(["0", "-1", "-0", "1", "2", "0.5", "1e-300", "1e300", "nan", "inf", "-inf", "1e9",
+                           "99999999999999999999", "0x10", "", " ", "1,5", "two", "7"])  # fmt: skip
+
+
+def target_cli_values(data) -> None:
+    """Each numeric option of the cheap commands with values from a hostile list, on a valid file:
+    the command succeeds or refuses in one line naming the option; it never runs away (deadline)."""
+    f = _small_motion_file()
+    out = Path(tempfile.mkdtemp(dir=WORK))
+    cases = [
+        ["render", str(f), "--out", str(out / "a.png"), "--fps", "{v}"],
+        ["render", str(f), "--out", str(out / "a.png"), "--max", "{v}"],
+        ["render", str(f), "--out", str(out / "a.png"), "--every", "{v}"],
+        ["view", str(f), "--out", str(out / "v.html"), "--max", "{v}"],
+        ["view", "--serve", str(f), "--port", "{v}", "--help"],
+        ["data", "convert", str(f), "--out", str(out / "c.npz"), "--length", "{v}"],
+        ["data", "convert", str(f), "--out", str(out / "c.npz"), "--fps", "{v}"],
+        ["sample", "--checkpoint", "humanact12", "--out", str(out / "s.npz"), "--num", "{v}", "--length", "2"],
+        ["sample", "--checkpoint", "humanact12", "--out", str(out / "s.npz"), "--length", "{v}", "--num", "0"],
+        ["sample", "--checkpoint", "humanact12", "--out", str(out / "s.npz"), "--seed", "{v}", "--length", "2"],
+        ["sample", "--checkpoint", "humanact12", "--out", str(out / "s.npz"), "--temperature", "{v}", "--length", "2"],
+        ["interpolate", "--checkpoint", "humanact12", "--action", "walk", "--out", str(out / "i"), "--steps", "{v}",
+         "--length", "2"],
+        ["evaluate", "--samples", str(f), "--reps", "{v}", "--data", str(out / "none")],
+    ]  # fmt: skip
+    argv = [a.replace("{v}", data.draw(NUMBERS)) for a in data.draw(st.sampled_from(cases))]
+    code, err = _run_cli(argv)
+    if code == 1:
+        assert err.startswith("motiongen: error:"), err
+
+
+def target_meaning(data) -> None:
+    """Motion files whose format is valid and whose meaning is wrong (lengths past the frames,
+    unknown or mismatched skeletons, actions past the names, absurd fps, huge but finite
+    coordinates, no frames): every command that reads one succeeds or refuses in one line."""
+    T = data.draw(st.integers(0, 5))
+    N = data.draw(st.integers(0, 3))
+    J = data.draw(st.sampled_from([24, 20, 15, 1, 0]))
+    z = {
+        "motion": np.full((N, T, J, 3), data.draw(st.sampled_from([0.0, 0.3, 1e30, -1e30, 3e38]))).astype(np.float32),
+        "action": np.asarray(data.draw(st.lists(st.integers(-2, 14), min_size=N, max_size=N)), dtype=np.int64),
+        "action_names": np.array(data.draw(st.sampled_from([["walk", "run"], ["walk"], [], ["a"] * 13]))),
+        "skeleton": np.array(data.draw(st.sampled_from(["smpl24", "cmu20", "mediapipe15", "zzz", "", "../x"]))),
+        "fps": np.array(data.draw(st.sampled_from([20.0, 0.0, -5.0, 1e-4, 1e5, float("nan")]))),
+        "lengths": np.asarray(data.draw(st.lists(st.integers(-3, 9), min_size=N, max_size=N)), dtype=np.int64),
+    }
+    for key in data.draw(st.lists(st.sampled_from(sorted(z)), max_size=2)):
+        z.pop(key, None)  # a field missing
+    d = Path(tempfile.mkdtemp(dir=WORK))
+    f = d / "m.npz"
+    np.savez(f, **z)
+    argv = data.draw(st.sampled_from([
+        ["data", "info", str(f)],
+        ["render", str(f), "--out", str(d / "r.png")],
+        ["view", str(f), "--out", str(d / "v.html")],
+        ["data", "convert", str(f), "--out", str(d / "bvh")],
+        ["sample", "--checkpoint", "humanact12", "--initial-pose", str(f), "--out", str(d / "s.npz"), "--length", "3"],
+    ]))  # fmt: skip
+    _run_cli(argv)
 
 
 TARGETS = {"npy": target_npy, "npz": target_npz, "bvh": target_bvh, "folder": target_folder, "yaml": target_yaml,
-           "checkpoint": target_checkpoint, "cli": target_cli}  # fmt: skip
+           "checkpoint": target_checkpoint, "cli": target_cli, "cli_values": target_cli_values,
+           "meaning": target_meaning}  # fmt: skip
 
 
 def run(name: str, cases: int, deadline_ms: int = 5000) -> int:

@@ -18,9 +18,9 @@ SK = get_skeleton("smpl24")
 
 
 @pytest.fixture
-def files(tmp_path, humanact12_dir):
+def files(tmp_path, eval_dir):
     """Good and bad inputs, and an output that exists already."""
-    f = {"data": humanact12_dir, "tmp": tmp_path}
+    f = {"data": eval_dir, "tmp": tmp_path}
     good = np.stack([random_motion("smpl24", 20, s) for s in range(6)])
     labels, names = np.array([0, 0, 1, 1, 6, 6]), list(HUMANACT12_ACTIONS)
     save_motions(tmp_path / "good.npz", good, labels, names, SK, 20)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from motiongen import cli
+from motiongen.cli import evaluate as cli_evaluate
 from motiongen.checkpoint import resolve_checkpoint
 from motiongen.cli import main
 from motiongen.data import load_dataset, save_motions
@@ -17,16 +17,16 @@ from motiongen.skeleton import get_skeleton
 
 
 @pytest.fixture
-def setup(tmp_path, humanact12_dir):
+def setup(tmp_path, eval_dir):
     torch.manual_seed(0)
     ev = tmp_path / "ev.tar"
     net = MotionEvaluator(EvaluatorConfig(), 24, 12)
     torch.save({"model": net.state_dict(), "iteration": 1}, ev, _use_new_zipfile_serialization=False)
-    ds = load_dataset(humanact12_dir)
+    ds = load_dataset(eval_dir)
     motion = np.stack([c[:30] for c in ds.clips])
     good = tmp_path / "good.npz"
     save_motions(good, motion, ds.actions, ds.action_names, ds.skeleton, ds.fps)
-    return tmp_path, humanact12_dir, ev, ds, motion
+    return tmp_path, eval_dir, ev, ds, motion
 
 
 def _run(data, ev, *extra):
@@ -75,14 +75,14 @@ def test_evaluate_bad_samples(setup, capsys, problem, match):
     tmp, data, ev, ds, motion = setup
     f = tmp / "bad.npz"
     if problem == "joints":
-        save_motions(f, np.zeros((9, 30, 20, 3)), ds.actions, ds.action_names, get_skeleton("cmu20"), 20)
+        save_motions(f, np.zeros((len(ds), 30, 20, 3)), ds.actions, ds.action_names, get_skeleton("cmu20"), 20)
     elif problem == "nan":
         m = motion.copy()
         m[2, 5, 3, 1] = np.nan
         save_motions(f, motion, ds.actions, ds.action_names, ds.skeleton, ds.fps)  # motiongen never writes NaN:
         np.savez(f, **{**dict(np.load(f)), "motion": m})  # another program did
     elif problem == "action":
-        save_motions(f, motion, np.full(9, 12), ds.action_names + ["extra"], ds.skeleton, ds.fps)
+        save_motions(f, motion, np.full(len(ds), 12), ds.action_names + ["extra"], ds.skeleton, ds.fps)
         z = dict(np.load(f))
         z["action_names"] = np.array(ds.action_names)
         np.savez(f, **z)
@@ -150,7 +150,7 @@ def test_evaluate_and_sample_take_a_temperature(setup, generator, capsys, monkey
     err = capsys.readouterr().err.strip()
     assert "temperature must be" in err and len(err.splitlines()) == 1
     # evaluate refuses it before it loads any data
-    monkeypatch.setattr(cli, "_load_eval_data", lambda args: pytest.fail("evaluate loaded the data"))
+    monkeypatch.setattr(cli_evaluate, "_load_eval_data", lambda args: pytest.fail("evaluate loaded the data"))
     assert _run(data, ev, "--checkpoint", str(generator), "--temperature", "nan", "--out", str(tmp / "bad")) != 0
     err = capsys.readouterr().err.strip()
     assert "temperature must be" in err and len(err.splitlines()) == 1 and not (tmp / "bad.json").exists()

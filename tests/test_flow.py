@@ -102,9 +102,8 @@ def test_ends_data_holds_after_each_motions_own_length():
         held = x[b, own - 1 :]
         assert torch.allclose(held, held[:1].expand_as(held))
         assert own == 16 or not torch.allclose(x[b, own - 2], x[b, own - 1])
-    fresh = _model().eval()
-    with pytest.raises(MotionGenError, match="no clip lengths"):
-        fresh.sample(torch.tensor([0]), 8, seed=0, ends="data")
+    fresh = _live(_model())  # no clip lengths recorded: every frame moves, as with ends="full"
+    assert torch.equal(fresh.sample(torch.tensor([0]), 8, seed=0, ends="data"), fresh.sample(torch.tensor([0]), 8, seed=0))
 
 
 def test_guidance_and_steps_change_the_sample_and_are_checked():
@@ -141,3 +140,17 @@ def test_a_tiny_model_learns_to_denoise():
     for _ in range(140):
         logs = step.run(batch)
     assert logs["loss"] < 0.3 * first
+
+
+def test_shortcut_model_is_told_its_step_size():
+    """With `shortcut`, part of each batch trains one step of size d against two of d/2, and the
+    sampler's step count picks the step-size level: 1 and 2 steps differ from plain flow's level."""
+    m = _live(_model(shortcut=True, shortcut_share=0.5)).train()
+    terms = m(_batch())
+    assert {"recon", "velocity", "shortcut"} <= set(terms)
+    sum(terms.values()).backward()
+    assert m.step_size.weight.grad.abs().sum() > 0
+    m.eval()
+    a = torch.tensor([0, 1])
+    one, two = m.sample(a, 8, seed=0, steps=1), m.sample(a, 8, seed=0, steps=2)
+    assert torch.isfinite(one).all() and not torch.allclose(one, two)

@@ -9,4 +9,5 @@ from fuzz_readers import TARGETS, run  # noqa: E402
 
 @pytest.mark.parametrize("name", sorted(TARGETS))
 def test_reader_never_crashes_or_hangs(name):
-    assert run(name, 150 if name in ("cli", "folder", "bvh") else 300) > 0
+    cases = {"cli": 150, "folder": 150, "bvh": 150, "cli_values": 80, "meaning": 80}
+    assert run(name, cases.get(name, 300)) > 0

@@ -159,11 +159,11 @@ def test_unfitted_class_refused(tiny_gpdm):
     assert x.shape == (3, 40, 24, 3) and np.isfinite(x).all()
 
 
-def test_evaluate_with_a_text_option(tiny_gpdm, humanact12_dir, capsys):
+def test_evaluate_with_a_text_option(tiny_gpdm, eval_dir, capsys):
     """`evaluate --sampler hmc` (a string-valued option) names its row after it."""
     from motiongen.cli import main
 
-    argv = ["evaluate", "--data", str(humanact12_dir), "--checkpoint", str(tiny_gpdm), "--reps", "1", "--no-mmd",
+    argv = ["evaluate", "--data", str(eval_dir), "--checkpoint", str(tiny_gpdm), "--reps", "1", "--no-mmd",
             "--quiet", "--sampler", "hmc"]  # fmt: skip
     assert main(argv) == 0
     assert "(sampler hmc)" in capsys.readouterr().out

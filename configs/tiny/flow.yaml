@@ -10,6 +10,7 @@ model:
   heads: 2
   max_prefix: 6
   context: 4
+  shortcut: true
 train:
   steps: 6
   batch_size: 8

@@ -78,6 +78,7 @@ def make_demo(
     t0 = time.perf_counter()
     out = Path(out)
     gen = load_pretrained(checkpoint)
+    resolved = gen.model.resolve_options(options)  # a bad option is refused before any work
     plan = Outputs()  # the demo folder: new, empty, or an earlier demo's (its files recorded)
     folder = plan.folder(out, "demo folder")
     for name in DEMO_FILES:
@@ -100,7 +101,8 @@ def make_demo(
         fps=gen.fps,
         model=html.escape(str(checkpoint)),
         seed=seed,
-        options="".join(f", {html.escape(k)} {v:g}" for k, v in gen.model.resolve_options(options).items()),
+        options="".join(f", {html.escape(k)} {html.escape(f'{v:g}' if isinstance(v, float) else str(v))}"
+                        for k, v in resolved.items()),
         rows=rows,
         long=long_section(out, long_checkpoint, seed, long_seconds) if long_checkpoint else "",
     )

@@ -4,74 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from pathlib import Path
 
+from motiongen.cli.common import MAX_BYTES, MAX_FRAMES, SEED, ArgParser, ranged
 from motiongen.errors import MotionGenError
 from motiongen.paths import Outputs, safe_name
-
-
-def _data_path(arg: str | None, hint: str | None = None) -> str:
-    """--data, or MOTIONGEN_DATA: the folder holding the datasets (humanact12/, cmu_a2m/), from
-    which `hint` (a checkpoint's training set) picks one, or a dataset folder itself."""
-    if arg:
-        return arg
-    root = os.environ.get("MOTIONGEN_DATA")
-    if not root:
-        raise MotionGenError("no dataset given: pass --data PATH or set MOTIONGEN_DATA")
-    from motiongen.data import detect_format
-
-    try:
-        detect_format(root)
-        return root  # MOTIONGEN_DATA is itself a dataset
-    except MotionGenError:
-        pass
-    subs = sorted(d.name for d in Path(root).iterdir() if d.is_dir()) if Path(root).is_dir() else []
-    if hint and hint in subs:
-        return str(Path(root) / hint)
-    if len(subs) == 1:
-        return str(Path(root) / subs[0])
-    raise MotionGenError(f"MOTIONGEN_DATA={root} holds {', '.join(subs) or 'no datasets'}: pass --data {root}/NAME")
-
-
-class _Parser(argparse.ArgumentParser):
-    """Every parser of the CLI: a usage mistake is one line (exit code 1, like every other
-    mistake), not a usage block."""
-
-    def error(self, message: str):
-        raise MotionGenError(f"{message} (see {self.prog} --help)")
-
-
-def ranged(kind: type, lo=None, hi=None):
-    """An argparse type: a number of `kind` within [lo, hi], checked where the option is declared."""
-
-    def parse(text: str):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number'}") from None
-        if value != value or (lo is not None and value < lo) or (hi is not None and value > hi):
-            span = f"{lo}..{hi}" if hi is not None else f"at least {lo}"
-            raise argparse.ArgumentTypeError(f"{text} is outside {span}")
-        return value
-
-    parse.__name__ = kind.__name__
-    return parse
-
-
-SEED = ranged(int, 0, 2**32 - 1)
-
-
-def _fmt(value) -> str:
-    """A sampling option's value for a row name: numbers as %g, anything else as written."""
-    return f"{value:g}" if isinstance(value, (int, float)) else str(value)
-
-
-def _positive(name: str, value, minimum=1) -> None:
-    if value is not None and not value >= minimum:
-        raise MotionGenError(f"{name} must be at least {minimum}, not {value}")
 
 
 # ---- data ----------------------------------------------------------------------------------------
@@ -197,6 +136,8 @@ def cmd_render(args: argparse.Namespace) -> None:
     Outputs(inputs=[args.file]).file(args.out, "rendering")
     mf = load_motions(args.file)
     index = list(range(len(mf)))[: args.max] if args.index is None else args.index
+    if not index:
+        raise MotionGenError(f"{args.file}: holds no motions to draw")
     for i in index:
         if not 0 <= i < len(mf):
             raise MotionGenError(f"{args.file}: no motion {i} (the file has {len(mf)})")
@@ -272,336 +213,11 @@ def cmd_train(args: argparse.Namespace) -> None:
         print(f"trained {cfg.model.name} {what}; checkpoint in {cfg.train.out_dir}")
 
 
-# ---- evaluation ----------------------------------------------------------------------------------
-def cmd_evaluator_train(args: argparse.Namespace) -> None:
-    from motiongen.data import detect_format, load_dataset
-    from motiongen.metrics.evaluator import dataset_protocol
-    from motiongen.training.run import resolve_config, train
-
-    data = _data_path(args.data, "humanact12")
-    ds = load_dataset(data)
-    proto = dataset_protocol(ds.skeleton.name)
-    length, scale = proto.length, proto.scale
-    base = Path(__file__).resolve().parent.parent / "configs" / "evaluator.yaml"
-    overrides = [f"data.path={data}", f"data.format={detect_format(data)}", f"data.length={length}",
-                 f"data.scale={scale}", f"train.out_dir={args.out}", *args.overrides]  # fmt: skip
-    cfg = resolve_config(str(base), overrides, None)
-    train(cfg, dataset=ds)
-    print(f"evaluator checkpoint in {Path(args.out) / 'checkpoint'}")
-
-
-def _load_eval_data(args: argparse.Namespace, hint: str | None = None):
-    from motiongen.data import load_dataset
-    from motiongen.metrics.protocol import evaluator_for
-
-    ds = load_dataset(_data_path(args.data, hint))
-    ev = evaluator_for(ds, args.evaluator)
-    # FID needs a full-rank covariance of the real features, multimodality two clips of a class
-    need = ev.net.linear1.out_features + 1
-    if len(ds.clips) < need:
-        raise MotionGenError(f"{ds.source}: {len(ds.clips)} clips cannot be the real set: FID in the evaluator's "
-                             f"{need - 1} features needs at least {need}")  # fmt: skip
-    return ds, ev
-
-
-def _row_names(paths: list[str]) -> list[str]:
-    """A table row name per samples file or checkpoint: its stem (a run's name for runs/X/checkpoint),
-    or the path as given where two would share a name."""
-
-    def short(p: str) -> str:
-        path = Path(p)
-        if path.name == "checkpoint":
-            return path.parent.name
-        return path.stem if path.suffix == ".npz" else path.name
-
-    stems = [short(p) for p in paths]
-    return [s if stems.count(s) == 1 else p for s, p in zip(stems, paths)]
-
-
-def cmd_evaluate(args: argparse.Namespace) -> None:
-    from motiongen.api import load_pretrained
-    from motiongen.data import load_motions
-    from motiongen.data.motionfile import with_extension
-    from motiongen.metrics.protocol import ModelSource, check_file_source, evaluate, format_markdown, write_results
-
-    if args.reps < 1:
-        raise MotionGenError(f"--reps must be at least 1, not {args.reps}")
-    if args.out:  # OUT.json, OUT.md (and OUT.png with --windows): names made from the prefix
-        plan = Outputs(inputs=[*(args.samples or []), *(args.checkpoint or []), args.data, args.evaluator])
-        for ext, what in ((".json", "results file"), (".md", "results table"), (".png", "plot")):
-            plan.file(with_extension(args.out, ext, (".json", ".md", ".png")), what, named=False)
-        args.out_plan = plan
-    samples, checkpoints = args.samples or [], args.checkpoint or []
-    names = _row_names([*samples, *checkpoints])
-    gens = [load_pretrained(c) for c in checkpoints]
-    given = _model_options(gens, args.model_options, "evaluate")
-    # each model's options, checked before any data is loaded (a bad value costs no waiting)
-    resolved = [g.model.resolve_options({k: v for k, v in given.items() if k in g.model.option_names()}) for g in gens]
-    hint = gens[0].meta["data"].get("source") if gens else None
-    ds, ev = _load_eval_data(args, hint)
-    sources = []
-    for f, name in zip(samples, names[: len(samples)]):
-        sources.append(check_file_source(ds, load_motions(f, skeleton=ds.skeleton), name, f))
-    row_options = {}
-    for c, name, gen, opts in zip(checkpoints, names[len(samples) :], gens, resolved):
-        if gen.action_names != ds.action_names or gen.skeleton.num_joints != ds.skeleton.num_joints:
-            raise MotionGenError(f"{c}: the model was trained on other classes or joints than {ds.source}")
-
-        def draw(labels, length, seed, g=gen, opts=opts):
-            return g.sample_labels(labels, length, seed, **opts)
-
-        # a row is named by the options at which it samples, where they differ from the config's defaults
-        plain = type(gen.model.config)()
-        changed = {k: v for k, v in opts.items() if v != getattr(plain, k)}
-        row = name + (" (" + ", ".join(f"{k} {_fmt(v)}" for k, v in changed.items()) + ")" if changed else "")
-        row_options[row] = opts
-        sources.append(ModelSource(row, draw))
-    if args.windows is not None:
-        _evaluate_windows(args, ds, ev, sources, given, row_options)
-        return
-    rows = evaluate(ds, ev, sources, args.reps, args.seed, with_mmd=not args.no_mmd, progress=not args.quiet)
-    title = f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {args.reps} replications"
-    print(format_markdown(rows, title))
-    if args.out:
-        info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed,
-                "action_names": list(ds.action_names)}  # fmt: skip
-        for opt in sorted({k for o in row_options.values() for k in o} | set(given)):
-            # per option: the value given on the command line, and each model row's ("temperature", "temperatures")
-            info[opt] = given.get(opt)
-            info[opt + "s"] = {r: o[opt] for r, o in row_options.items() if opt in o}
-        js, md = write_results(rows, args.out, info)
-        args.out_plan.done()
-        print(f"wrote {js} and {md}")
-
-
-def _evaluate_windows(args, ds, ev, sources, given, row_options) -> None:
-    """`evaluate --windows W --length T`: consecutive W-frame windows of T-frame samples."""
-    import numpy as np
-
-    from motiongen.metrics.windows import evaluate_windows, format_windows, write_windows
-
-    window = args.windows or ev.length
-    length = args.length or 4 * window
-    draws = []
-    for src in sources:
-        if hasattr(src, "sample"):  # a model, sampled afresh at the long length
-            draws.append((src.name, src.sample))
-        else:  # a samples file: its motions must be long enough
-            if src.mf.motion.shape[1] < length or src.mf.lengths.min() < length:
-                raise MotionGenError(f"{src.name}: --windows needs motions of at least {length} frames in the file")
-
-            def draw(labels, n, seed, mf=src.mf):
-                rng = np.random.default_rng(seed)
-                pick = [rng.choice(np.flatnonzero(mf.action == c)) for c in labels]
-                return mf.motion[pick, :n]
-
-            draws.append((src.name, draw))
-    res = evaluate_windows(ds, ev, draws, length, window, args.reps, args.seed, not args.no_mmd, not args.quiet)
-    title = (f"{Path(ds.source).name}, evaluator {Path(ev.source).name}, {length}-frame samples in "
-             f"{window}-frame windows, {args.reps} replications")  # fmt: skip
-    print(format_windows(res, title))
-    if args.out:
-        info = {"title": title, "data": ds.source, "evaluator": ev.source, "reps": args.reps, "seed": args.seed,
-                "options": given, "row_options": row_options, "action_names": list(ds.action_names)}  # fmt: skip
-        for f in write_windows(res, args.out, info):
-            print(f"wrote {f}")
-        args.out_plan.done()
-
-
-def _load_results(path: str) -> dict:
-    try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise MotionGenError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise MotionGenError(f"{path}: not a results file of `motiongen evaluate --out` ({e})") from None
-    if not isinstance(data, dict) or not isinstance(data.get("rows"), (list, dict)) or not data["rows"]:
-        raise MotionGenError(f"{path}: not a results file of `motiongen evaluate --out` (no rows)")
-    return data
-
-
-def _pick_row(data: dict, name: str | None, path: str, window: int | None = None) -> dict:
-    rows = data["rows"]
-    if isinstance(rows, dict):  # `evaluate --windows`: source name -> one row per window
-        wrows = rows[list(rows)[-1]] if name is None else rows.get(name)
-        if wrows is None:
-            raise MotionGenError(f"{path}: no source {name!r} (sources: {', '.join(map(repr, rows))})")
-        if not isinstance(wrows, list):
-            raise MotionGenError(f"{path}: source {name!r} holds no list of windows")
-        if not 0 <= window < len(wrows):
-            raise MotionGenError(f"{path}: no window {window} (it has {len(wrows)})")
-        rows, name = [wrows[window]], None
-    if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
-        raise MotionGenError(f"{path}: not a results file of `motiongen evaluate --out` (rows are not tables)")
-    row = rows[-1] if name is None else next((r for r in rows if r.get("name") == name), None)  # default: the model
-    if row is None:
-        raise MotionGenError(f"{path}: no row {name!r} (rows: {', '.join(repr(r.get('name')) for r in rows)})")
-    reps = row.get("replications")
-    if not isinstance(reps, dict) or not reps:
-        raise MotionGenError(f"{path}: row {row.get('name')!r} has no per-replication values")
-    for metric, values in reps.items():  # each metric: a list of finite numbers, one per replication
-        ok = isinstance(values, list) and values and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values)
-        if not ok:
-            raise MotionGenError(f"{path}: row {row.get('name')!r}: {metric} is not a list of finite numbers "
-                                 "(one per replication)")  # fmt: skip
-    return row
-
-
-def cmd_compare(args: argparse.Namespace) -> None:
-    from motiongen.metrics.protocol import format_paired, paired_differences
-
-    base, other = _load_results(args.base), _load_results(args.other)
-    windowed = isinstance(base["rows"], dict)
-    if windowed != isinstance(other["rows"], dict):
-        raise MotionGenError(f"{args.other}: one file is from `evaluate --windows` and the other is not")
-    for key in ("data", "evaluator", "reps", "seed") + (("window", "length") if windowed else ()):
-        a, b = base.get(key), other.get(key)
-        if key in ("data", "evaluator") and a and b:
-            a, b = Path(a).name, Path(b).name  # the same folder, wherever each run kept it
-        if a != b:
-            raise MotionGenError(
-                f"{args.other}: {key} {b!r} differs from {args.base}'s {a!r}; the rows do not share replications"
-            )
-    if not windowed:
-        windows = [None]
-    elif args.window is None:
-        windows = list(range(len(next(iter(base["rows"].values())))))
-    else:
-        windows = [args.window]
-    for w in windows:
-        rb, ro = _pick_row(base, args.base_row, args.base, w), _pick_row(other, args.row, args.other, w)
-        diffs = paired_differences(rb["replications"], ro["replications"])
-        if not diffs:
-            raise MotionGenError(f"{args.other}: no metric in common with {args.base}")
-        at = "" if w is None else f", frames {w * base['window']}-{(w + 1) * base['window']}"
-        print(f"{ro['name']} minus {rb['name']}{at}, paired over {base.get('reps')} replications "
-              "(*: 95% interval excludes 0)\n")  # fmt: skip
-        print(format_paired(diffs, rb["name"], ro["name"]))
-
-
-# ---- generation ----------------------------------------------------------------------------------
-def _initial_pose(path: str | None, skeleton, frames: int = 1):
-    """The first `frames` poses (K, J, 3) of a clip (.npy) or motion file (.npz, its first motion),
-    root-offset by the first frame's root; None without a path."""
-    if not path:
-        return None
-    import numpy as np
-
-    from motiongen.data import load_motions, load_npy_clip
-
-    _positive("--initial-frames", frames)
-    # both loaders validate shape, joint count and finiteness
-    if path.endswith(".npz"):
-        mf = load_motions(path, skeleton=skeleton)
-        clip = mf.motion[0, : mf.lengths[0]]
-    else:
-        clip = load_npy_clip(path, skeleton.num_joints)
-    if len(clip) < frames:
-        raise MotionGenError(f"{path}: has {len(clip)} frames, --initial-frames asks for {frames}")
-    x = clip[:frames]
-    # units: bones ~1000x or ~1/1000 the skeleton's are a millimetre/metre mix-up, not a pose
-    from motiongen.skeleton.skeleton import unit_mixup
-
-    ratio = skeleton.bone_scale(x) / max(skeleton.nominal_bone_scale(), 1e-12)
-    likely = unit_mixup(ratio)
-    if likely:
-        raise MotionGenError(f"{path}: its bones are {ratio:.3g}x the skeleton's; the pose is in other units "
-                             f"({likely} where the data is in {skeleton.units}?)")  # fmt: skip
-    return (x - x[:1, skeleton.root : skeleton.root + 1]).astype(np.float32)
-
-
-def cmd_sample(args: argparse.Namespace) -> None:
-    import numpy as np
-
-    from motiongen.api import load_pretrained, plan_samples, write_samples
-
-    if Path(args.out).suffix.lower() != ".npz":
-        raise MotionGenError(f"{args.out}: --out is the motion file (.npz); --gif, --mp4 and --png add renderings")
-    gen = load_pretrained(args.checkpoint)
-    options = _model_options([gen], args.model_options, "sample")
-    n = args.num * (len(gen.action_names) if args.action == "all" else len(args.action.split(",")))
-    need = n * args.length * gen.skeleton.num_joints * 3 * 4
-    if need > MAX_BYTES:
-        raise MotionGenError(f"{n:,} motions of {args.length:,} frames need {need / 2**30:.1f} GiB; "
-                             f"at most {MAX_BYTES / 2**30:.0f} GiB per call: sample fewer or shorter ones")  # fmt: skip
-    labels = np.repeat(
-        gen.action_indices([a.strip() for a in args.action.split(",")] if args.action != "all" else "all"), args.num
-    )
-    outs = (args.out, args.gif, args.mp4, args.png, args.bvh)
-    inputs = (args.checkpoint, args.initial_pose)
-    plan = plan_samples(gen, labels, *outs, inputs=inputs)  # refused before any work, not after sampling
-    init = _initial_pose(args.initial_pose, gen.skeleton, args.initial_frames)
-    motion = gen.sample_labels(labels, args.length, args.seed, initial_pose=init, **options)
-    for f in write_samples(gen, motion, labels, *outs, plan=plan):
-        print(f"wrote {f}")
-
-
-def cmd_interpolate(args: argparse.Namespace) -> None:
-    from motiongen.api import interpolate, load_pretrained, plan_samples, write_samples
-    from motiongen.data.motionfile import with_extension
-
-    gen = load_pretrained(args.checkpoint)
-    options = _model_options([gen], args.model_options, "interpolate")
-    labels = gen.action_indices([args.start] * args.steps)
-    gen.action_indices([args.end or args.start])
-    # PREFIX.npz, .gif, .png: names made from the prefix, so none may replace a file motiongen did not write
-    out = [with_extension(args.out, ext, (".npz", ".gif", ".png")) for ext in (".npz", ".gif", ".png")]
-    plan = plan_samples(gen, labels, out[0], gif=out[1], png=out[2], inputs=(args.checkpoint,), named=False)
-    motion, titles = interpolate(gen, args.start, args.end, args.steps, args.length, args.seed, **options)
-    files = write_samples(gen, motion, labels, out[0], gif=out[1], png=out[2], titles=titles, plan=plan)
-    for f in files:
-        print(f"wrote {f}")
-
-
-def cmd_demo(args: argparse.Namespace) -> None:
-    from motiongen.api import load_pretrained
-    from motiongen.demo import make_demo
-
-    options = _model_options([load_pretrained(args.checkpoint)], args.model_options, "demo")
-    index = make_demo(args.out, args.checkpoint, args.seed, **options)
-    print(f"demo written to {index.parent.resolve()}/ (open {index.resolve()})")
-
-
-MAX_FRAMES = 100_000  # frames per sampled motion (83 min at 20 fps)
-MAX_STEPS = 1_000  # motions of one interpolation
-MAX_BYTES = 4 * 2**30  # the sampled array's size
-
-
-# ---- model options -------------------------------------------------------------------------------
-class _OptionParser(argparse.ArgumentParser):
-    def error(self, message: str):
-        raise MotionGenError(message)
-
-
-def _model_options(gens: list, argv: list[str], command: str) -> dict:
-    """`--NAME VALUE` sampling options the loaded models declare (`sample_options`), as a dict of
-    those given; the CLI knows none of them itself."""
-    declared = {}
-    for g in gens:
-        for o in g.model.sample_options:
-            declared.setdefault(o.name, o)
-    parser = _OptionParser(prog=f"motiongen {command}", add_help=False)
-    for o in declared.values():
-        parser.add_argument(f"--{o.name.replace('_', '-')}", dest=o.name, type=o.type, help=o.help)
-    ns, rest = parser.parse_known_args(argv)
-    if rest:
-        have = ", ".join(f"--{n.replace('_', '-')}" for n in declared) or "none"
-        raise MotionGenError(f"unrecognized arguments: {' '.join(rest)} (the model's sampling options: {have})")
-    return {k: v for k, v in vars(ns).items() if v is not None}
-
-
-MODEL_OPTIONS_HELP = (
-    "Any other --NAME VALUE is a sampling option of the model, declared by it "
-    "(a2m: --temperature T, the scale of its latent noise; default: the model's own, from its config.json)."
-)
-
-
 # ---- parser --------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     from motiongen import __version__
 
-    p = _Parser(prog="motiongen", description="Action-conditioned 3D human motion generation.")
+    p = ArgParser(prog="motiongen", description="Action-conditioned 3D human motion generation.")
     p.add_argument("--version", action="version", version=f"motiongen {__version__}")
     p.add_argument("--debug", action="store_true", help="show the full traceback of an internal error")
     sub = p.add_subparsers(dest="command", required=True)
@@ -658,88 +274,6 @@ def build_parser() -> argparse.ArgumentParser:
     gpp.add_argument("--out", default="gpdm_latents.png", help="the PNG to write")
     gpp.set_defaults(func=cmd_gpdm_plot)
 
-    evp = sub.add_parser("evaluator", help="the protocol's action-recognition evaluator")
-    evs = evp.add_subparsers(dest="evaluator_command", required=True)
-    evt = evs.add_parser("train", help="train an evaluator on a dataset's real clips")
-    evt.add_argument("--data", help="dataset folder (default: $MOTIONGEN_DATA)")
-    evt.add_argument("--out", default="runs/evaluator", help="run folder (the checkpoint goes in OUT/checkpoint)")
-    evt.add_argument("overrides", nargs="*", help="section.key=value, e.g. train.steps=500")
-    evt.set_defaults(func=cmd_evaluator_train)
-
-    ev = sub.add_parser("evaluate", help="the protocol's table (FID, accuracy, diversity, multimodality, MMD, physics)",
-                        epilog=MODEL_OPTIONS_HELP)  # fmt: skip
-    ev.add_argument("--data", help="the real dataset folder (default: $MOTIONGEN_DATA)")
-    ev.add_argument("--samples", nargs="+", action="extend", help="motion files (.npz) to evaluate (repeatable)")
-    ev.add_argument(
-        "--checkpoint", nargs="+", action="extend", help="models to sample from (folders or shipped names; repeatable)"
-    )
-    ev.add_argument("--evaluator", help="evaluator: humanact12|cmu, a checkpoint folder, or a published legacy file")
-    ev.add_argument("--reps", type=ranged(int, 1, 1000), default=20, help="replications (PROTOCOL §4: 20)")
-    ev.add_argument("--seed", type=SEED, default=0, help="replication r uses seed + r")
-    ev.add_argument("--out", help="write OUT.json and OUT.md")
-    ev.add_argument("--no-mmd", action="store_true", help="skip MMD_avg/MMD_seq")
-    ev.add_argument("--quiet", action="store_true", help="no progress bar")
-    ev.add_argument(
-        "--windows",
-        type=ranged(int, 0, MAX_FRAMES),
-        nargs="?",
-        const=0,
-        default=None,
-        metavar="W",
-        help="long-motion evaluation: score consecutive W-frame windows of long samples "
-        "(default W: the evaluator's clip length) and plot each measure against time (OUT.png)",
-    )
-    ev.add_argument("--length", type=ranged(int, 0, MAX_FRAMES), default=0,
-                    help="with --windows: frames per long sample (default: 4 windows)")  # fmt: skip
-    ev.set_defaults(func=cmd_evaluate)
-
-    cp = sub.add_parser("compare", help="paired differences between two rows of `evaluate --out` results files")
-    cp.add_argument("base", help="the results file (.json) of the row to compare against")
-    cp.add_argument("other", help="the results file (.json) of the row to compare")
-    cp.add_argument("--base-row", help="the row of BASE by name (default: its last row)")
-    cp.add_argument("--row", help="the row of OTHER by name (default: its last row)")
-    cp.add_argument("--window", type=ranged(int, 0), help="files from `evaluate --windows`: this window only (0: the first; "
-                    "default: each window in turn)")  # fmt: skip
-    cp.set_defaults(func=cmd_compare)
-
-    sm = sub.add_parser("sample", help="generate motions from a trained model", epilog=MODEL_OPTIONS_HELP)
-    sm.add_argument("--checkpoint", default="humanact12", help="a checkpoint/run folder or a shipped name")
-    sm.add_argument("--action", default="all", help="an action name, a comma-separated list, or all")
-    sm.add_argument("--num", type=ranged(int, 1, 100_000), default=1, help="motions per action")
-    sm.add_argument("--length", type=ranged(int, 1, MAX_FRAMES), default=60, help="frames per motion")
-    sm.add_argument("--seed", type=SEED, default=0)
-    sm.add_argument("--out", required=True, help="the motion file (.npz) to write")
-    sm.add_argument("--gif", help="also a grid animation (.gif)")
-    sm.add_argument("--mp4", help="also a grid video (.mp4)")
-    sm.add_argument("--png", help="also a filmstrip (.png)")
-    sm.add_argument("--bvh", help="also one BVH file per motion in this folder")
-    sm.add_argument("--initial-pose", help="start from the first pose(s) of a clip (.npy) or motion file (.npz)")
-    sm.add_argument(
-        "--initial-frames",
-        type=ranged(int, 1, MAX_FRAMES),
-        default=1,
-        help="with --initial-pose: how many of its first frames",
-    )
-    sm.set_defaults(func=cmd_sample)
-
-    ip = sub.add_parser("interpolate", help="morph between two noise samples of a class, or across classes",
-                        epilog=MODEL_OPTIONS_HELP)  # fmt: skip
-    ip.add_argument("--checkpoint", default="humanact12", help="a checkpoint/run folder or a shipped name")
-    ip.add_argument("--from", dest="start", required=True, help="action to start from")
-    ip.add_argument("--to", dest="end", help="action to end at (omit: two samples of --from)")
-    ip.add_argument("--steps", type=ranged(int, 1, MAX_STEPS), default=6, help="motions from start to end")
-    ip.add_argument("--length", type=ranged(int, 1, MAX_FRAMES), default=60, help="frames per motion")
-    ip.add_argument("--seed", type=SEED, default=0, help="seed of the two noise draws")
-    ip.add_argument("--out", required=True, help="prefix: writes PREFIX.npz, PREFIX.gif, PREFIX.png")
-    ip.set_defaults(func=cmd_interpolate)
-
-    dm = sub.add_parser("demo", help="one motion per HumanAct12 action from the shipped model, as a web page",
-                        epilog=MODEL_OPTIONS_HELP)  # fmt: skip
-    dm.add_argument("--out", default="demo", help="the folder to write the page and its files to")
-    dm.add_argument("--checkpoint", default="humanact12", help="the generator of the one-motion-per-action part")
-    dm.add_argument("--seed", type=SEED, default=0, help="sampling seed")
-    dm.set_defaults(func=cmd_demo)
-
     tr = sub.add_parser(
         "train", help="train a model from a recipe (configs/*.yaml: one or more phases); works under torchrun"
     )
@@ -749,9 +283,10 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("overrides", nargs="*", help="section.key=value, e.g. train.steps=100 model.decoder=gcn")
     tr.set_defaults(func=cmd_train)
 
-    from motiongen.cli import video
+    from motiongen.cli import evaluate, generate, video
 
-    video.add_parsers(sub)
+    for group in (evaluate, generate, video):
+        group.add_parsers(sub)
     _show_defaults(p)
     return p
 
@@ -779,6 +314,32 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt  # SIGTERM ends like Ctrl-C: atomic writes remove their temporary files
 
 
+def free_cores() -> int:
+    """Cores this process may use that other work is not using now (the 1-minute load average).
+
+    PyTorch's threads fight for a busy core: on 2 cores with another job running, 2 threads make
+    an evaluation 10-30x slower than 1 does."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    try:
+        busy = os.getloadavg()[0]
+    except OSError:
+        busy = 0.0
+    return max(1, min(cores, int(cores - busy + 0.5)))
+
+
+def _pick_threads() -> None:
+    """PyTorch's thread count, before torch is imported: $MOTIONGEN_THREADS, else $OMP_NUM_THREADS, else the
+    free cores (training sets its own from `train.threads`)."""
+    if "torch" in sys.modules:  # the API or a test imported it already: its setting stands
+        return
+    want = os.environ.get("MOTIONGEN_THREADS")
+    if want is not None:
+        if not want.isdigit() or int(want) < 1:
+            raise MotionGenError(f"MOTIONGEN_THREADS={want!r}: give a whole number of threads >= 1")
+        os.environ["OMP_NUM_THREADS"] = want
+    os.environ.setdefault("OMP_NUM_THREADS", str(free_cores()))
+
+
 def main(argv: list[str] | None = None) -> int:
     import signal
     import threading
@@ -788,6 +349,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = None
     try:
+        _pick_threads()
         args, extra = parser.parse_known_args(argv)
         if extra and args.command not in ("sample", "evaluate", "interpolate", "demo"):
             parser.error(f"unrecognized arguments: {' '.join(extra)}")

@@ -22,12 +22,20 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
 - **Any length.** Up to the window, one call; beyond it, window after window, each knowing the
   last `context` frames of the motion so far (root-offset to their first frame, as a training
   window is), so frame 1,200 is made the way frame 60 is.
+- **Few steps that work (`shortcut: true`).** Plain flow matching needs many steps: at 2 Euler
+  steps its sample is near the class's mean motion. A shortcut model (Frans et al., ICLR 2025)
+  is also told its step size d = 1/2^k and trained so that one step of size d lands where two
+  steps of d/2 of its own would (a target computed without gradients, for a share
+  `shortcut_share` of each batch); the finest step (k = `shortcut_levels`) is trained by plain
+  flow matching. Sampling with `steps` S uses step size 1/S: 1 or 2 steps are one network's
+  calls, no teacher, no distillation phase.
 - **Classifier-free guidance** (Ho & Salimans 2022; MDM): the action is dropped from a share
   `cond_drop` of training windows; `guidance` w > 1 samples x^_u + w (x^_c - x^_u) (twice the work).
 - **Where clips end** (`ends`): "full" moves for every frame asked for; "data" draws each motion's
   own length from its action's training clips (counted in `length_counts` as training runs),
   generates that many frames and holds the last pose for the rest, as PROTOCOL §2 pads a real
-  clip shorter than the window. Only for motions no longer than the window.
+  clip shorter than the window. Only for motions no longer than the window (and actions the
+  model was trained on).
 """
 
 from __future__ import annotations
@@ -59,6 +67,9 @@ class FlowConfig:
     cond_drop: float = 0.1  # share of windows trained without their action (for guidance)
     prefix_prob: float = 0.5  # share of windows trained knowing their first frames
     max_prefix: int = 30
+    shortcut: bool = False  # train step sizes 1/2^k too (shortcut models), so 1-2 steps sample well
+    shortcut_share: float = 0.25  # share of each batch given self-consistency targets
+    shortcut_levels: int = 7  # the finest step is 1/2^levels: plain flow matching
     # sampling defaults (sample, evaluate, the API); training ignores them
     steps: int = 4
     guidance: float = 1.0
@@ -151,6 +162,9 @@ class MotionFlow(MotionGenerator):
         self.pos = nn.Parameter(0.02 * torch.randn(self.tokens, W))
         self.action = nn.Embedding(num_classes + 1, W)  # the last row: no action (guidance)
         self.time = nn.Sequential(nn.Linear(W, W), nn.SiLU(), nn.Linear(W, W))
+        if cfg.shortcut:  # the step size's level k (d = 1/2^k); zero at first, so level K is plain flow
+            self.step_size = nn.Embedding(cfg.shortcut_levels + 1, W)
+            nn.init.zeros_(self.step_size.weight)
         self.blocks = nn.ModuleList(Block(W, cfg.heads, cfg.ffn) for _ in range(cfg.layers))
         self.out_norm = nn.LayerNorm(W, elementwise_affine=False)
         self.out_ada = nn.Linear(W, 2 * W)
@@ -160,9 +174,10 @@ class MotionFlow(MotionGenerator):
             nn.init.zeros_(m.bias)
 
     # ---- the network -----------------------------------------------------------------------------
-    def denoise(self, xt, t, cond, known, known_mask, frames=None):
+    def denoise(self, xt, t, cond, known, known_mask, frames=None, level=None):
         """Clean motion (B, T, D) from noisy xt (B, T, D) at times t (B,), conditions (B, W) (action
-        embeddings), known frames (B, T, D) where known_mask (B, T) is True; `frames` (B,) own lengths."""
+        embeddings), known frames (B, T, D) where known_mask (B, T) is True; `frames` (B,) own lengths;
+        `level` (B,) the step size's k (shortcut models; None: the finest)."""
         B, T, D = xt.shape
         P = self.config.patch
         N = -(-T // P)
@@ -172,6 +187,10 @@ class MotionFlow(MotionGenerator):
             inp = F.pad(inp, (0, 0, 0, N * P - T))
         h = self.embed(inp.reshape(B, N, -1)) + self.pos[:N]
         c = cond + self.time(timestep_features(t, h.shape[-1]))
+        if self.config.shortcut:
+            if level is None:
+                level = torch.full((B,), self.config.shortcut_levels, dtype=torch.long, device=xt.device)
+            c = c + self.step_size(level)
         mask = None
         if frames is not None and bool((frames < T).any()):
             tokens = -(-frames // P)
@@ -220,12 +239,34 @@ class MotionFlow(MotionGenerator):
         cond = self.action(torch.where(drop, self.num_classes, action))
         pred = self.denoise(xt, t, cond, x, known_mask, frames)
         w = (own & ~known_mask).to(x.dtype)
-        terms = {"recon": ((pred - x) ** 2).mean(-1).mul(w).sum() / w.sum().clamp(min=1)}
+        n_sc = int(round(cfg.shortcut_share * B)) if cfg.shortcut else 0
+        fm = torch.arange(B, device=x.device) >= n_sc  # plain flow matching; the first n_sc: shortcut targets
+        wf = w * fm[:, None]
+        terms = {"recon": ((pred - x) ** 2).mean(-1).mul(wf).sum() / wf.sum().clamp(min=1)}
         if cfg.velocity_weight:
-            wv = w[:, 1:] * own[:, :-1]
+            wv = wf[:, 1:] * own[:, :-1]
             err = ((pred.diff(dim=1) - x.diff(dim=1)) ** 2).mean(-1)
             terms["velocity"] = cfg.velocity_weight * err.mul(wv).sum() / wv.sum().clamp(min=1)
+        if n_sc:
+            terms["shortcut"] = self._shortcut_loss(x[:n_sc], cond[:n_sc], known_mask[:n_sc], frames[:n_sc], w[:n_sc])
         return terms
+
+    def _shortcut_loss(self, x, cond, known_mask, frames, w):
+        """One step of size d = 1/2^k from x_t should land where two of the model's own d/2 steps do."""
+        B, K = len(x), self.config.shortcut_levels
+        k = torch.randint(0, K, (B,), device=x.device)
+        d = 0.5 ** k.to(x.dtype)
+        t = torch.floor(torch.rand(B, device=x.device) / d) * d  # on the grid of size d: t <= 1 - d
+        xt = t[:, None, None] * x + (1 - t[:, None, None]) * torch.randn_like(x)
+        with torch.no_grad():
+            p1 = self.denoise(xt, t, cond, x, known_mask, frames, k + 1)
+            v1 = (p1 - xt) / (1 - t)[:, None, None]
+            mid = xt + (d / 2)[:, None, None] * v1
+            p2 = self.denoise(mid, t + d / 2, cond, x, known_mask, frames, k + 1)
+            v2 = (p2 - mid) / (1 - t - d / 2)[:, None, None]
+            target = xt + (1 - t)[:, None, None] * (v1 + v2) / 2
+        pred = self.denoise(xt, t, cond, x, known_mask, frames, k)
+        return ((pred - target) ** 2).mean(-1).mul(w).sum() / w.sum().clamp(min=1)
 
     # ---- generation ------------------------------------------------------------------------------
     def make_noise(self, batch: int, length: int, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
@@ -234,17 +275,23 @@ class MotionFlow(MotionGenerator):
                 "u": torch.rand(batch, generator=generator)}  # fmt: skip
 
     def _flow(self, eps, cond, uncond, known, known_mask, frames, steps, guidance):
-        """Integrate noise eps (B, T, D) to a clean motion in `steps` Euler steps."""
+        """Integrate noise eps (B, T, D) to a clean motion in `steps` Euler steps (a shortcut model
+        is told the step size: the level nearest log2(steps))."""
         B = len(eps)
         x = eps
+        level = None
+        if self.config.shortcut:
+            k = min(self.config.shortcut_levels, max(0, round(math.log2(steps))))
+            level = torch.full((B,), k, dtype=torch.long, device=eps.device)
         for i in range(steps):
             t = torch.full((B,), i / steps, device=eps.device)
             if uncond is None:
-                pred = self.denoise(x, t, cond, known, known_mask, frames)
+                pred = self.denoise(x, t, cond, known, known_mask, frames, level)
             else:  # guidance: both conditions in one batch
                 both = self.denoise(torch.cat([x, x]), torch.cat([t, t]), torch.cat([cond, uncond]),
                                     torch.cat([known, known]), torch.cat([known_mask, known_mask]),
-                                    None if frames is None else torch.cat([frames, frames]))  # fmt: skip
+                                    None if frames is None else torch.cat([frames, frames]),
+                                    None if level is None else torch.cat([level, level]))  # fmt: skip
                 pc, pu = both.chunk(2)
                 pred = pu + guidance * (pc - pu)
             if i == steps - 1:
@@ -255,11 +302,10 @@ class MotionFlow(MotionGenerator):
     def _own_lengths(self, action: torch.Tensor, u: torch.Tensor, length: int) -> torch.Tensor:
         """Each motion's own length (B,), drawn by u from its action's training clip lengths, at most `length`."""
         counts = self.length_counts[action]
-        if bool((counts.sum(1) == 0).any()):
-            raise MotionGenError("ends='data': this checkpoint has no clip lengths recorded for some action")
-        cdf = counts.cumsum(1) / counts.sum(1, keepdim=True)
+        cdf = counts.cumsum(1) / counts.sum(1, keepdim=True).clamp(min=1)
         drawn = (cdf < u[:, None]).sum(1) + 1
-        return drawn.clamp(max=length)
+        seen = counts.sum(1) > 0  # an action without training clips moves to the last frame
+        return torch.where(seen, drawn.clamp(max=length), length)
 
     def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, context, ends):
         B, D, L = len(action), self.pose_dim, length
