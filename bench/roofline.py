@@ -22,7 +22,9 @@ from torch.utils.flop_counter import FlopCounterMode
 
 sys.path.insert(0, str(Path(__file__).parent))
 from common import RESULTS, write  # noqa: E402
-from speed_vs_original import PLAIN, SHIPPED, T, original, ours, sampler, trainer_step  # noqa: E402
+from speed_vs_original import CLASSES, PLAIN, SHIPPED, T, original, ours, sampler, trainer_step  # noqa: E402
+
+from motiongen.skeleton import get_skeleton  # noqa: E402
 
 
 def flops(fn) -> int:
@@ -63,6 +65,21 @@ def gemm_rate(m: int, k: int, n: int, seconds: float = 1.0) -> float:
     return best
 
 
+def _flow_model():
+    """The shipped MotionFlow, or its recipe's architecture with random weights where it is not shipped."""
+    from motiongen.checkpoint import PRETRAINED
+    from motiongen.models import load_checkpoint
+    from motiongen.models.flow import FlowConfig, MotionFlow
+    from motiongen.training.recipe import load_recipe
+
+    if (PRETRAINED / "flow_humanact12").exists():
+        return load_checkpoint("flow_humanact12")[0]
+    phases = load_recipe(Path(__file__).resolve().parent.parent / "configs" / "flow_humanact12.yaml")
+    model_cfg = phases[-1].config.model
+    assert isinstance(model_cfg, FlowConfig)
+    return MotionFlow(model_cfg, 24, CLASSES, get_skeleton("smpl24"), T).eval()
+
+
 def main() -> None:
     torch.set_num_threads(2)
     rates = {
@@ -78,6 +95,13 @@ def main() -> None:
             f = flops(sampler(model, 1024))
             out[f"sample_batch1024_{name}_gflop"] = round(f / 1e9, 2)
             out[f"sample_batch1024_{name}_max_motions_per_s_at_peak"] = round(1024 / (f / (peak * 1e9)))
+    flow = _flow_model()
+    with torch.inference_mode():  # MotionFlow (issue #32): FLOPs per 60-frame motion at its default steps
+        action = torch.arange(1024) % CLASSES
+        f = flops(lambda: flow.sample(action, T, seed=0))
+    out["sample_batch1024_flow_gflop"] = round(f / 1e9, 2)
+    out["sample_batch1024_flow_mflop_per_motion"] = round(f / 1024 / 1e6, 1)
+    out["sample_batch1024_flow_max_motions_per_s_at_peak"] = round(1024 / (f / (peak * 1e9)))
     for name, model in (("shipped", ours(SHIPPED)), ("plain", ours(PLAIN)), ("original", original())):
         fns = trainer_step(model)
         f = 0.6 * flops(fns[True]) + 0.4 * flops(fns[False])  # the 60% own-prediction mix

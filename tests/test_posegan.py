@@ -9,6 +9,7 @@ import torch
 
 from motiongen.cli import main
 from motiongen.data.video import VideoDataset
+from motiongen.errors import MotionGenError
 from motiongen.models.posegan import PoseGAN, PoseGANConfig, pose_maps
 from motiongen.models.registry import load_checkpoint
 from motiongen.skeleton import get_skeleton
@@ -105,3 +106,29 @@ def test_video_command_bad_input_is_one_line(tmp_path, capsys):
         err = capsys.readouterr().err.strip().splitlines()[-1]
         assert err.startswith("motiongen: error:") and needle in err, (argv, err)
         assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_critic_learns_poses_and_drives_the_cross_space_terms(tmp_path):
+    """The posenet critic (F + C) trains on real frames; a GAN with `critic` gets Eq. 12 and 15's
+    terms, with gradients into its generator and none into the frozen critic."""
+    from motiongen.models.posenet import PoseNet
+
+    ds = synthetic_video()
+    cfg = resolve_config(str(ROOT / "configs" / "tiny" / "posenet.yaml"), [f"train.out_dir={tmp_path}/f"], None)
+    train(cfg, dataset=ds, quiet=True)
+    critic, meta = load_checkpoint(tmp_path / "f")
+    assert isinstance(critic, PoseNet) and meta["data"]["modality"] == "video"
+    pose, logits = critic.forward_all(torch.rand(2, 3, 64, 64) * 2 - 1)
+    assert pose.shape == (2, 15, 2) and (pose >= 0).all() and (pose <= 64).all() and logits.shape == (2, 3)
+    gan_cfg = PoseGANConfig(filters=4, blocks=1, disc_filters=4, critic=str(tmp_path / "f"), pose_weight=1.0,
+                            identity_weight=1.0)  # fmt: skip
+    gan = PoseGAN(gan_cfg, MP.bones, 3)
+    batch = ds.batcher(0, 1.0, False, 0)(0, 2)
+    losses = gan.generator_losses(batch, gan.generate(batch))
+    assert {"pose", "identity"} <= set(losses)
+    (losses["pose"] + losses["identity"]).backward()
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in gan.generator.parameters())
+    assert all(p.grad is None for p in gan.critic().parameters())
+    assert not any(k.startswith("_critic") for k in gan.state_dict())
+    with pytest.raises(MotionGenError, match="need model.critic"):
+        PoseGAN(PoseGANConfig(filters=4, blocks=1, pose_weight=1.0), MP.bones).critic()

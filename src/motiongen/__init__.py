@@ -2,6 +2,9 @@
 
 __version__ = "0.1.0"
 
+# the shipped generator `motiongen sample`, `interpolate`, `demo` and `make demo` use when none is named
+DEFAULT_GENERATOR = "humanact12"
+
 from motiongen.errors import MotionGenError  # noqa: E402
 
-__all__ = ["MotionGenError", "__version__"]
+__all__ = ["DEFAULT_GENERATOR", "MotionGenError", "__version__"]

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motiongen import DEFAULT_GENERATOR
 from motiongen.api import bvh_file_names, load_pretrained, write_samples
 from motiongen.errors import MotionGenError
 from motiongen.paths import Outputs, child
@@ -68,7 +69,7 @@ def long_section(out: Path, checkpoint: str, seed: int, seconds: float, every: i
 
 def make_demo(
     out: str | Path = "demo",
-    checkpoint: str = "humanact12",
+    checkpoint: str = DEFAULT_GENERATOR,
     seed: int = 0,
     length: int = 60,
     long_checkpoint: str | None = "glocal_humanact12",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from motiongen import DEFAULT_GENERATOR
 from motiongen.cli.common import (
     MAX_BYTES,
     MAX_FRAMES,
@@ -103,7 +104,7 @@ def cmd_demo(args: argparse.Namespace) -> None:
 def add_parsers(sub) -> None:
     """The subcommands of this group, added to the main parser's."""
     sm = sub.add_parser("sample", help="generate motions from a trained model", epilog=MODEL_OPTIONS_HELP)
-    sm.add_argument("--checkpoint", default="humanact12", help="a checkpoint/run folder or a shipped name")
+    sm.add_argument("--checkpoint", default=DEFAULT_GENERATOR, help="a checkpoint/run folder or a shipped name")
     sm.add_argument("--action", default="all", help="an action name, a comma-separated list, or all")
     sm.add_argument("--num", type=ranged(int, 1, 100_000), default=1, help="motions per action")
     sm.add_argument("--length", type=ranged(int, 1, MAX_FRAMES), default=60, help="frames per motion")
@@ -124,7 +125,7 @@ def add_parsers(sub) -> None:
 
     ip = sub.add_parser("interpolate", help="morph between two noise samples of a class, or across classes",
                         epilog=MODEL_OPTIONS_HELP)  # fmt: skip
-    ip.add_argument("--checkpoint", default="humanact12", help="a checkpoint/run folder or a shipped name")
+    ip.add_argument("--checkpoint", default=DEFAULT_GENERATOR, help="a checkpoint/run folder or a shipped name")
     ip.add_argument("--from", dest="start", required=True, help="action to start from")
     ip.add_argument("--to", dest="end", help="action to end at (omit: two samples of --from)")
     ip.add_argument("--steps", type=ranged(int, 1, MAX_STEPS), default=6, help="motions from start to end")
@@ -136,6 +137,6 @@ def add_parsers(sub) -> None:
     dm = sub.add_parser("demo", help="one motion per HumanAct12 action from the shipped model, as a web page",
                         epilog=MODEL_OPTIONS_HELP)  # fmt: skip
     dm.add_argument("--out", default="demo", help="the folder to write the page and its files to")
-    dm.add_argument("--checkpoint", default="humanact12", help="the generator of the one-motion-per-action part")
+    dm.add_argument("--checkpoint", default=DEFAULT_GENERATOR, help="the generator of the one-motion-per-action part")
     dm.add_argument("--seed", type=SEED, default=0, help="sampling seed")
     dm.set_defaults(func=cmd_demo)

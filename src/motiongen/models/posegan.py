@@ -14,6 +14,12 @@ conditioned on the reference image and the target pose maps. Least-squares GAN l
 pixel-identity term (Eq. 14) is L1 to the real target frame. Adam 1e-4, batch 10, Xavier init
 (the recipe); the trainer's `AdversarialStep` keeps a pool of the last 50 fakes.
 
+Cross-space constraints (with `critic`, a trained `posenet` checkpoint, frozen and not saved
+with the GAN): the pose the critic's F reads off each fake frame is held to the target pose
+(Eq. 12, `pose_weight`), and its identity classifier C must name the reference image's person
+(Eq. 15, `identity_weight`). The GP smoothness term (Eq. 13) needs generated clips, not pairs:
+not built yet.
+
 Images are (B, 3, H, W) in [-1, 1]; poses (B, J, 2) in pixels of the frame (mediapipe15).
 """
 
@@ -43,6 +49,10 @@ class PoseGANConfig:
     limb_width: float = 1.0  # limb maps' std across the bone, pixels
     gan_weight: float = 1.0
     pixel_weight: float = 10.0  # Eq. 14's L1 to the real target frame
+    # the cross-space constraints' critics (`models/posenet.py`), frozen: a posenet checkpoint
+    critic: str | None = None
+    pose_weight: float = 0.0  # Eq. 12: L1 between the critic's pose of the fake and the target pose (/ image size)
+    identity_weight: float = 0.0  # Eq. 15: cross-entropy of the critic's identity classifier on the fake
 
 
 def pose_maps(pose: torch.Tensor, bones: list[tuple[int, int]], size: int, sigma: float, width: float) -> torch.Tensor:
@@ -172,11 +182,31 @@ class PoseGAN(nn.Module):
         fake = self._judge(batch, fake.detach())
         return {"lsgan": 0.5 * ((real - 1) ** 2).mean() + 0.5 * (fake**2).mean()}
 
+    def critic(self) -> nn.Module:
+        """The frozen posenet of the cross-space terms, loaded once (not part of this model's weights)."""
+        if self.__dict__.get("_critic") is None:
+            from motiongen.models.registry import load_checkpoint
+
+            if not self.config.critic:
+                raise MotionGenError("posegan: pose_weight / identity_weight need model.critic (a posenet checkpoint)")
+            net, _ = load_checkpoint(self.config.critic)
+            if type(net).__name__ != "PoseNet":
+                raise MotionGenError(f"posegan: model.critic {self.config.critic} is a {type(net).__name__}, "
+                                     "not a posenet")  # fmt: skip
+            self.__dict__["_critic"] = net.eval().requires_grad_(False)
+        return self.__dict__["_critic"]
+
     def generator_losses(self, batch: dict, fake: torch.Tensor) -> dict:
         c = self.config
         losses = {"pixel": c.pixel_weight * (fake - batch["target"]).abs().mean()}
         if c.gan_weight > 0:
             losses["lsgan"] = c.gan_weight * ((self._judge(batch, fake) - 1) ** 2).mean()
+        if c.pose_weight > 0 or c.identity_weight > 0:
+            pose, logits = self.critic().forward_all(fake)
+            if c.pose_weight > 0:  # Eq. 12, in units of the frame's size
+                losses["pose"] = c.pose_weight * (pose - batch["pose"]).abs().mean() / c.image_size
+            if c.identity_weight > 0:  # Eq. 15
+                losses["identity"] = c.identity_weight * F.cross_entropy(logits, batch["person"])
         return losses
 
     def generator_parameters(self):

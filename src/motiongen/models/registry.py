@@ -21,7 +21,7 @@ from typing import Any
 
 import torch
 
-from motiongen.checkpoint import load_weights, read_meta, resolve_checkpoint
+from motiongen.checkpoint import load_weights, read_meta, resolve_checkpoint, save_checkpoint
 from motiongen.config import from_dict
 from motiongen.errors import MotionGenError
 
@@ -98,3 +98,21 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, dict]:
     meta = read_meta(p)
     model = load_weights(build_model_from_meta(meta, str(p)), p)
     return model.eval(), meta
+
+
+def export_half(src: str | Path, dst: str | Path) -> Path:
+    """A checkpoint for shipping: its parameters as float16 (half the size), buffers as they were,
+    no trainer state. Loading casts them back to the model's float32; the shipped file's numbers
+    are measured on these rounded weights.
+
+        python -c "from motiongen.models.registry import export_half as e; e('runs/X/checkpoint', 'PATH')"
+    """
+    model, meta = load_checkpoint(src)
+    params = {name for name, _ in model.named_parameters()}
+    state = {k: (v.half() if k in params else v) for k, v in model.state_dict().items()}
+
+    class _Half(torch.nn.Module):  # save_checkpoint writes a module's state_dict
+        def state_dict(self, *a, **k):
+            return state
+
+    return save_checkpoint(dst, _Half(), {k: v for k, v in meta.items() if k != "version"})
