@@ -40,21 +40,25 @@ def main() -> None:
               "glocal": load_checkpoint("glocal_humanact12")[0]}  # fmt: skip
     out = {"length": T, "flow_checkpoint": args.flow, "reps": args.reps,
            "load_average_before": [round(v, 2) for v in os.getloadavg()],
-           "flow_steps": models["flow"].config.steps}  # fmt: skip
+           "flow_default_steps": models["flow"].config.steps}  # fmt: skip
+    runs = {"a2m_extension": (models["a2m_extension"], {}), "glocal": (models["glocal"], {})}
+    runs.update({f"flow_steps{s}": (models["flow"], {"steps": s}) for s in (1, 2, 4)})
     for batch, reps in ((1, args.reps * 6), (1024, args.reps)):
-        m = interleaved({k: sampler(v, batch) for k, v in models.items()}, reps)
+        m = interleaved({k: sampler(v, batch, **o) for k, (v, o) in runs.items()}, reps)
         for k, v in m.items():
             out[f"batch{batch}_{k}_ms_per_motion"] = round(1e3 * v / batch, 3)
             out[f"batch{batch}_{k}_motions_per_s"] = round(batch / v, 1)
         print(batch, m, flush=True)
     peak = max(gemm_rate(2048, 2048, 2048), gemm_rate(15360, 192, 576))
-    with torch.inference_mode():
-        f = flops(sampler(models["flow"], 1024)) / 1024
-    rate = out["batch1024_flow_motions_per_s"]
-    out.update({"peak_gflops": round(peak, 1), "flow_mflop_per_motion": round(f / 1e6, 2),
-                "flow_gflops_at_batch1024": round(f * rate / 1e9, 1),
-                "flow_share_of_peak": round(f * rate / (peak * 1e9), 3),
-                "goals": {"batch1_ms": 10, "batch1024_motions_per_s": 1000, "share_of_peak": 0.5}})  # fmt: skip
+    out["peak_gflops"] = round(peak, 1)
+    for s in (1, 2, 4):
+        with torch.inference_mode():
+            f = flops(sampler(models["flow"], 1024, steps=s)) / 1024
+        rate = out[f"batch1024_flow_steps{s}_motions_per_s"]
+        out.update({f"flow_steps{s}_mflop_per_motion": round(f / 1e6, 2),
+                    f"flow_steps{s}_gflops_at_batch1024": round(f * rate / 1e9, 1),
+                    f"flow_steps{s}_share_of_peak": round(f * rate / (peak * 1e9), 3)})  # fmt: skip
+    out["goals"] = {"batch1_ms": 10, "batch1024_motions_per_s": 1000, "share_of_peak": 0.5}
     write("flow_speed", out)
 
 

@@ -21,7 +21,7 @@ model:
   max_prefix: 30
   shortcut: true
   shortcut_share: 0.25
-  steps: 2
+  steps: 4  # sampling default, chosen by run 1's rule (docs/experiments.md): 4 beat 2 and 1 under all three evaluators
   context: 20
 train:
   batch_size: 128
@@ -32,6 +32,8 @@ train:
   weight_decay: 0.0
   log_every: 100
   ckpt_every: 1000
+  eval_every: 3000  # one replication under the shipped evaluator, a progress signal (eval.jsonl)
+  eval_evaluator: humanact12
   threads: 2
   steps: 12000
   seed: 0

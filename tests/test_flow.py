@@ -154,3 +154,26 @@ def test_shortcut_model_is_told_its_step_size():
     a = torch.tensor([0, 1])
     one, two = m.sample(a, 8, seed=0, steps=1), m.sample(a, 8, seed=0, steps=2)
     assert torch.isfinite(one).all() and not torch.allclose(one, two)
+
+
+def test_export_half_halves_parameters_and_keeps_buffers(tmp_path):
+    """Shipped weights: parameters stored as float16, buffers (statistics, clip-length counts) as
+    they were; the loaded model is float32 and samples what the original does to rounding."""
+    from safetensors.torch import load_file
+
+    from motiongen.checkpoint import save_checkpoint
+    from motiongen.models.registry import export_half, load_checkpoint
+
+    m = _live(_model())
+    m.length_counts.fill_(70000.0)  # beyond float16's range: must stay exact
+    meta = {"run": {"model": vars(m.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
+            "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
+    save_checkpoint(tmp_path / "full", m, meta)
+    export_half(tmp_path / "full", tmp_path / "half")
+    state = load_file(str(tmp_path / "half" / "model.safetensors"))
+    assert state["embed.weight"].dtype == torch.float16 and state["length_counts"].dtype == torch.float32
+    assert (state["length_counts"] == 70000.0).all()
+    half, _ = load_checkpoint(tmp_path / "half")
+    assert next(half.parameters()).dtype == torch.float32
+    a = torch.tensor([0, 1])
+    assert torch.allclose(half.sample(a, 12, seed=0), m.sample(a, 12, seed=0), atol=1e-2)

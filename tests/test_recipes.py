@@ -45,6 +45,7 @@ SHIPPED = {
     "gpdm_cmu": "gpdm_cmu",
     "gpdm_weizmann": "gpdm_weizmann",
     "video_weizmann": "video_weizmann",
+    "flow_humanact12": "flow_humanact12",
 }
 
 
