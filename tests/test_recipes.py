@@ -46,6 +46,7 @@ SHIPPED = {
     "gpdm_weizmann": "gpdm_weizmann",
     "video_weizmann": "video_weizmann",
     "flow_humanact12": "flow_humanact12",
+    "posenet_weizmann": "posenet_weizmann",
 }
 
 
