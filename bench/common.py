@@ -51,3 +51,11 @@ def data_root() -> Path:
     if not path:
         raise SystemExit("set MOTIONGEN_DATA to the folder holding humanact12/ and cmu_a2m/")
     return Path(path)
+
+
+def interval(values, digits: int = 4) -> list[float]:
+    """[mean, 95% interval 1.96 std / sqrt(n)] of per-item values, rounded."""
+    import numpy as np
+
+    v = np.asarray(values, dtype=np.float64)
+    return [round(float(v.mean()), digits), round(float(1.96 * v.std(ddof=1) / np.sqrt(len(v))), digits)]

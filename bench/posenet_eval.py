@@ -12,15 +12,11 @@ import argparse
 
 import numpy as np
 import torch
-from common import data_root, write
+from common import data_root, interval, write
+from video_eval import to_tensor
 
 from motiongen.data import load_dataset
 from motiongen.models.registry import load_checkpoint
-
-
-def interval(values: list[float]) -> list[float]:
-    v = np.asarray(values)
-    return [round(float(v.mean()), 3), round(float(1.96 * v.std(ddof=1) / np.sqrt(len(v))), 3)]
 
 
 def main() -> None:
@@ -36,16 +32,16 @@ def main() -> None:
         part = ds.split(split)
         errors, correct = [], []
         for clip, pose, det, person in zip(part.clips, part.poses, part.detected, part.persons):
-            x = torch.tensor(clip[det]).permute(0, 3, 1, 2).float().div(127.5).sub(1)
+            x = to_tensor(clip[det])
             with torch.inference_mode():
                 p, logits = net.forward_all(x)
-            errors.append(float((p.numpy() - pose[det, :, :2]).__abs__().sum(-1).mean()))
+            errors.append(float(np.abs(p.numpy() - pose[det, :, :2]).sum(-1).mean()))
             if split == "train":
                 correct.append(float((logits.argmax(-1).numpy() == persons.index(person)).mean()))
-        out[f"{split}_pose_l1_px"] = interval(errors)
+        out[f"{split}_pose_l1_px"] = interval(errors, 3)
         out[f"{split}_clips"] = len(part)
         if correct:
-            out["train_identity_accuracy"] = interval(correct)
+            out["train_identity_accuracy"] = interval(correct, 3)
     out["note"] = "pose L1: |dx| + |dy| per joint, mean over a clip's frames with a detected pose, 64x64 frames"
     write("posenet_weizmann", out)
 

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 import torch
-from common import data_root, write
+from common import data_root, interval, write
 
 from motiongen.data import load_dataset
 from motiongen.metrics.core import image_l1, psnr, ssim
@@ -27,11 +27,6 @@ def to_image(x: torch.Tensor) -> np.ndarray:
 
 def to_tensor(frames: np.ndarray) -> torch.Tensor:
     return torch.tensor(frames).permute(0, 3, 1, 2).float().div(127.5).sub(1)
-
-
-def interval(values: list[float]) -> list[float]:
-    v = np.asarray(values)
-    return [round(float(v.mean()), 4), round(float(1.96 * v.std(ddof=1) / np.sqrt(len(v))), 4)]
 
 
 def main() -> None:

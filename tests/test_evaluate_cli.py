@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-from motiongen.cli import evaluate as cli_evaluate
 from motiongen.checkpoint import resolve_checkpoint
+from motiongen.cli import evaluate as cli_evaluate
 from motiongen.cli import main
 from motiongen.data import load_dataset, save_motions
 from motiongen.metrics.evaluator import EvaluatorConfig, MotionEvaluator

@@ -31,12 +31,15 @@ PRETRAINED = Path(__file__).resolve().parent / "pretrained"
 
 
 def save_checkpoint(
-    path: str | Path, model: torch.nn.Module, meta: dict[str, Any], trainer_state: dict[str, Any] | None = None
-) -> Path:
+    path: str | Path, model: torch.nn.Module | dict[str, torch.Tensor], meta: dict[str, Any],
+    trainer_state: dict[str, Any] | None = None,
+) -> Path:  # fmt: skip
+    """Write a checkpoint folder from a model (or its state dict) and its config.json record."""
     from motiongen import __version__
 
     path = Path(path)
-    state = {k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}
+    weights = model if isinstance(model, dict) else model.state_dict()
+    state = {k: v.detach().contiguous().cpu() for k, v in weights.items()}
     for name, v in state.items():
         if v.is_floating_point() and not torch.isfinite(v).all():
             raise MotionGenError(f"{path}: weight {name} holds NaN or Inf; a checkpoint is never written with them")

@@ -40,3 +40,10 @@ def check_nonnegative(value: float, name: str = "temperature") -> None:
     """A finite number >= 0 (a temperature, a noise scale), or a one-line error naming it."""
     if not (np.isfinite(value) and value >= 0):
         raise MotionGenError(f"{name} must be a finite number >= 0, not {value}")
+
+
+def check_frame_size(name: str, image_size: int, facts: dict) -> None:
+    """A video model takes square frames of `image_size`: the data's `frame_size` must be that, or a one-line error."""
+    size = facts.get("frame_size", [image_size] * 2)
+    if list(size) != [image_size, image_size]:
+        raise MotionGenError(f"{name}: frames are {size[1]}x{size[0]}, the model takes {image_size}x{image_size}")

@@ -33,6 +33,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from motiongen.errors import MotionGenError
+from motiongen.models.layers import check_frame_size
 from motiongen.models.registry import register_model
 
 
@@ -127,10 +128,7 @@ class PoseGAN(nn.Module):
     def from_config(cls, cfg: PoseGANConfig, facts: dict) -> PoseGAN:
         from motiongen.skeleton import Skeleton
 
-        size = facts.get("frame_size", [cfg.image_size] * 2)
-        if list(size) != [cfg.image_size, cfg.image_size]:
-            raise MotionGenError(f"posegan: frames are {size[1]}x{size[0]}, the model takes "
-                                 f"{cfg.image_size}x{cfg.image_size}")  # fmt: skip
+        check_frame_size("posegan", cfg.image_size, facts)
         return cls(cfg, Skeleton.from_dict(facts["skeleton"]).bones, len(facts.get("persons", [])))
 
     def __init__(self, cfg: PoseGANConfig, bones: list[tuple[int, int]], num_persons: int = 0):

@@ -22,6 +22,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from motiongen.errors import MotionGenError
+from motiongen.models.layers import check_frame_size
 from motiongen.models.registry import register_model
 
 
@@ -42,10 +43,7 @@ class PoseNet(nn.Module):
 
     @classmethod
     def from_config(cls, cfg: PoseNetConfig, facts: dict) -> PoseNet:
-        size = facts.get("frame_size", [cfg.image_size] * 2)
-        if list(size) != [cfg.image_size, cfg.image_size]:
-            raise MotionGenError(f"posenet: frames are {size[1]}x{size[0]}, the model takes "
-                                 f"{cfg.image_size}x{cfg.image_size}")  # fmt: skip
+        check_frame_size("posenet", cfg.image_size, facts)
         return cls(cfg, facts["num_joints"], len(facts.get("persons", [])))
 
     def __init__(self, cfg: PoseNetConfig, num_joints: int, num_persons: int):

@@ -110,9 +110,4 @@ def export_half(src: str | Path, dst: str | Path) -> Path:
     model, meta = load_checkpoint(src)
     params = {name for name, _ in model.named_parameters()}
     state = {k: (v.half() if k in params else v) for k, v in model.state_dict().items()}
-
-    class _Half(torch.nn.Module):  # save_checkpoint writes a module's state_dict
-        def state_dict(self, *a, **k):
-            return state
-
-    return save_checkpoint(dst, _Half(), {k: v for k, v in meta.items() if k != "version"})
+    return save_checkpoint(dst, state, {k: v for k, v in meta.items() if k != "version"})
