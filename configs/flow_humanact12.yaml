@@ -16,6 +16,8 @@ model:
   heads: 4
   ffn: 2
   velocity_weight: 1.0
+  accel_weight: 1.0  # run 3: the seams' jump is in the second difference
+  overlap: true  # run 3: tokens share half their frames with each neighbour (no seams)
   cond_drop: 0.1
   prefix_prob: 0.5
   max_prefix: 30

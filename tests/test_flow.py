@@ -37,9 +37,11 @@ def _loss(m, batch, seed=0):
     return sum(v for v in m(batch).values())
 
 
-def test_padding_is_masked_out_of_the_loss():
-    """What lies past a clip's own frames changes nothing: not the loss, not the gradients."""
-    m = _model()
+@pytest.mark.parametrize("kw", [{}, {"overlap": True, "accel_weight": 1.0}])
+def test_padding_is_masked_out_of_the_loss(kw):
+    """What lies past a clip's own frames changes nothing: not the loss, not the gradients (tokens
+    that overlap the padding too)."""
+    m = _model(**kw)
     m(_batch())  # the first batch sets the normalisation statistics
     a = _batch()
     b = {**a, "motion": a["motion"].clone()}
@@ -62,18 +64,20 @@ def test_training_counts_own_lengths_and_sets_statistics_once():
     assert torch.equal(m.mean, mean)
 
 
+@pytest.mark.parametrize("overlap", [False, True])
 @pytest.mark.parametrize("length", [1, 3, 16, 17, 40, 241])
-def test_any_length_in_one_call(length):
-    m = _model().eval()
+def test_any_length_in_one_call(length, overlap):
+    m = _live(_model(overlap=overlap))
     x = m.sample(torch.tensor([0, 2]), length, seed=0)
     assert x.shape == (2, length, 24, 3) and torch.isfinite(x).all()
 
 
-def test_long_motion_continues_from_the_tail_of_the_motion_so_far():
+@pytest.mark.parametrize("overlap", [False, True])
+def test_long_motion_continues_from_the_tail_of_the_motion_so_far(overlap):
     """Frames past the first window come from windows that know the previous `context` frames:
     a motion's first window is the same whatever its length, and changing the noise of late frames
     leaves the early ones alone."""
-    m = _live(_model())
+    m = _live(_model(overlap=overlap))
     a = torch.tensor([0, 1])
     noise = m.make_noise(2, 60, torch.Generator().manual_seed(0))
     long = m.sample(a, 60, noise=noise)
@@ -129,13 +133,14 @@ def test_blends_of_actions():
     assert torch.allclose(x[:1], one, atol=1e-5)
 
 
-def test_a_tiny_model_learns_to_denoise():
+@pytest.mark.parametrize("kw", [{}, {"overlap": True, "accel_weight": 1.0}])
+def test_a_tiny_model_learns_to_denoise(kw):
     """On one repeated motion per action, 150 steps bring the loss well below where it started:
     the loss can fail."""
     from motiongen.training.config import TrainConfig
     from motiongen.training.steps import SupervisedStep
 
-    m = _model(prefix_prob=0.0, cond_drop=0.0)
+    m = _model(prefix_prob=0.0, cond_drop=0.0, **kw)
     t = torch.linspace(0, 1, 16)[None, :, None, None]
     motion = torch.sin(6 * t + torch.arange(3.0)[:, None, None, None]) * torch.ones(3, 16, 24, 3) * 0.3
     batch = {"motion": motion.repeat(4, 1, 1, 1), "action": torch.arange(3).repeat(4)}

@@ -199,3 +199,47 @@ def test_video_evaluate_refuses_what_is_not_a_video_model(tmp_path, capsys):
     assert not list(tmp_path.iterdir())
     assert main(["video", "evaluate", "--frames", "0"]) == 1
     assert "--frames must be" in capsys.readouterr().err
+
+
+def test_gp_smoothness_term_and_algorithm_1_refits(tmp_path):
+    """Eq. 13: with `smooth_weight` and a 2D GPDM, each batch carries one clip's consecutive poses,
+    the GAN renders them, and -ln p of the critic's poses under the GPDM reaches the generator's
+    weights; with `rounds` 2 the GPDM is refitted once mid-training on the generated clips' poses
+    (saved with the GAN), and resume stays exact."""
+    ds = synthetic_video(n=4, T=12)
+    train(resolve_config(str(ROOT / "configs" / "tiny" / "posenet.yaml"), [f"train.out_dir={tmp_path}/f"], None),
+          dataset=ds, quiet=True)  # fmt: skip
+    gpdm_cfg = resolve_config(str(ROOT / "configs" / "tiny" / "gpdm.yaml"), [f"train.out_dir={tmp_path}/m"], None)
+    train(gpdm_cfg, dataset=ds.pose_dataset(), quiet=True)
+    over = [f"model.critic={tmp_path}/f", f"model.gpdm={tmp_path}/m", "model.smooth_weight=0.01",
+            "model.sequence_frames=6", "model.rounds=2"]  # fmt: skip
+    tiny = str(ROOT / "configs" / "tiny" / "posegan.yaml")
+    gan_cfg = resolve_config(tiny, over + [f"train.out_dir={tmp_path}/a"], None)
+    gan = PoseGAN(gan_cfg.model, MP.bones, 4)
+    batch = ds.batcher(0, 1.0, False, 0, sequence=gan.sequence)(0, 2)
+    assert batch["seq_pose"].shape == (6, 15, 2) and batch["seq_ref"].shape == (1, 3, 64, 64)
+    losses = gan.generator_losses(batch, gan.generate(batch))
+    losses["smooth"].backward()
+    assert torch.isfinite(losses["smooth"])
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in gan.generator.parameters())
+    assert gan.refit_steps(4) == [2]
+    before = gan.gpdm.classes[0].X_.clone()
+    train(gan_cfg, dataset=ds, quiet=True)  # 4 steps, the GPDM refitted before step 2
+    a, _ = load_checkpoint(tmp_path / "a")
+    assert not torch.equal(a.gpdm.classes[0].X_, before)  # refitted, and saved with the GAN
+    from motiongen.training.trainer import HookBase
+
+    class Kill(HookBase):  # Ctrl-C after step 3: the trainer saves, a resume refits nothing more
+        def after_step(self, trainer, step, logs):
+            if step == 3:
+                raise KeyboardInterrupt
+
+    b_cfg = resolve_config(tiny, over + [f"train.out_dir={tmp_path}/b"], None)
+    with pytest.raises(KeyboardInterrupt):
+        train(b_cfg, dataset=ds, quiet=True, extra_hooks=[Kill()])
+    train(b_cfg, resume=str(tmp_path / "b"), dataset=ds, quiet=True)
+    b, _ = load_checkpoint(tmp_path / "b")
+    for (k, x), y in zip(a.state_dict().items(), b.state_dict().values()):
+        assert torch.equal(x, y), k
+    with pytest.raises(MotionGenError, match="model.gpdm"):
+        PoseGAN(PoseGANConfig(filters=4, blocks=1, smooth_weight=1.0), MP.bones)

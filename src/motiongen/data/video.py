@@ -173,12 +173,15 @@ class VideoDataset:
                              self.skeleton, self.fps, list(self.names), self.source, list(self.skipped))  # fmt: skip
 
     def batcher(self, length: int, scale: float, mirror: bool, seed: int, device: str = "cpu", *_, clip_frames: int = 0,
-                **__):  # fmt: skip
+                sequence: int = 0, **__):  # fmt: skip
         """Training pairs for a pose-guided image model: per item, a reference frame and a target
         frame of the same clip (both with a detected pose), their poses, action and person; images
         (B, 3, H, W) in [-1, 1]. With `clip_frames` (a video classifier's), windows of that many
-        consecutive frames instead, flipped left-right half the time: "clip" (B, T, 3, H, W).
-        Drawn from an rng seeded by (seed, step), so resume is exact."""
+        consecutive frames instead, flipped left-right half the time: "clip" (B, T, 3, H, W). With
+        `sequence` (the GAN's GP smoothness term), each batch also holds one clip's `sequence`
+        consecutive poses from one reference frame: "seq_ref" (1, 3, H, W), "seq_ref_pose" (1, J, 2),
+        "seq_pose" (sequence, J, 2), "seq_action" (1,). Drawn from an rng seeded by (seed, step), so
+        resume is exact."""
         import torch
 
         if clip_frames:
@@ -203,9 +206,29 @@ class VideoDataset:
                 "pose": torch.tensor(np.stack(pose), dtype=torch.float32, device=device),
                 "ref_pose": torch.tensor(np.stack(ref_pose), dtype=torch.float32, device=device),
                 **self._labels(ci, device),
+                **(self._sequence(rng, sequence, device) if sequence else {}),
             }
 
         return batch
+
+    def _sequence(self, rng: np.random.Generator, frames: int, device: str) -> dict:
+        """One clip's `frames` consecutive poses (from a start where all are detected, where the
+        clip has one) and a detected reference frame of the same clip."""
+        import torch
+
+        c = int(rng.integers(0, len(self)))
+        n, found = len(self.clips[c]), self.detected[c]
+        every = range(max(1, n - frames + 1))
+        starts = [s for s in every if found[s : s + frames].all()] or list(every)
+        s = int(rng.choice(starts))
+        idx = np.minimum(np.arange(s, s + frames), n - 1)
+        a = int(rng.choice(np.flatnonzero(found)))
+        return {
+            "seq_ref": frames_to_tensor(self.clips[c][a : a + 1]).to(device),
+            "seq_ref_pose": torch.tensor(self.poses[c][a : a + 1, :, :2], dtype=torch.float32, device=device),
+            "seq_pose": torch.tensor(self.poses[c][idx, :, :2], dtype=torch.float32, device=device),
+            "seq_action": torch.tensor(self.actions[c : c + 1], device=device),
+        }
 
     def _labels(self, ci: np.ndarray, device: str) -> dict:
         """The action and person index (into `person_names`) of clips `ci`, as a batch's tensors."""

@@ -8,11 +8,18 @@ clean one:
     x_t = t * x + (1 - t) * eps,   eps ~ N(0, I),   t ~ U(0, 1)        (rectified flow / flow matching)
     x^  = f(x_t, t, action, known frames)                              (predicts the clean sample, as MDM)
     loss = |x^ - x|^2 + velocity_weight * |diff(x^) - diff(x)|^2     (on the clip's own frames only)
+           + accel_weight * |diff2(x^) - diff2(x)|^2
 
 Sampling integrates the flow from noise (t = 0) to data (t = 1) in `steps` Euler steps, the
 velocity read off the predicted clean sample, v = (x^ - x_t) / (1 - t); the last step returns x^.
 Everything is batched: a call is `steps` transformer passes per window, never a loop over frames.
 
+- **No seams between tokens (`overlap: true`).** With tokens that each read and write only their
+  own `patch` frames, motion is smooth inside a token and jumps between two (docs/experiments.md,
+  MotionFlow item 3). With `overlap`, each token reads 2 * `patch` frames (a strided convolution
+  in) and writes 2 * `patch` (a transposed convolution out), half shared with each neighbour, so
+  every frame is the sum of two tokens' outputs; `accel_weight` adds the loss on the second
+  difference beside the velocity one.
 - **Padding is masked, not learned.** A clip shorter than the window is one window of its own
   length: the tokens past it are left out of attention and its padded frames out of the loss, so
   the model never sees a motion stop because its clip ended (`data.pad_mask: true`).
@@ -64,6 +71,8 @@ class FlowConfig:
     ffn: int = 2  # the feed-forward layer's width, times `width`
     window: int | None = None  # frames per call; None: the training data's length
     velocity_weight: float = 1.0
+    accel_weight: float = 0.0  # the same on the second difference (acceleration), which a seam shows in
+    overlap: bool = False  # tokens read and write 2*patch frames, half shared with each neighbour: no seams
     cond_drop: float = 0.1  # share of windows trained without their action (for guidance)
     prefix_prob: float = 0.5  # share of windows trained knowing their first frames
     max_prefix: int = 30
@@ -168,7 +177,13 @@ class MotionFlow(MotionGenerator):
         self.register_buffer("std", torch.ones(D))
         self.register_buffer("stats_ready", torch.tensor(False))
         self.register_buffer("length_counts", torch.zeros(num_classes, window))  # clips' own lengths (ends="data")
-        self.embed = nn.Linear(P * (2 * D + 1), W)
+        if cfg.overlap:  # a frame is read by, and written as the sum of, the two tokens that cover it
+            self.embed = nn.Conv1d(2 * D + 1, W, 2 * P, stride=P)
+            self.out_conv = nn.ConvTranspose1d(W, D, 2 * P, stride=P)
+            nn.init.zeros_(self.out_conv.weight)
+            nn.init.zeros_(self.out_conv.bias)
+        else:
+            self.embed = nn.Linear(P * (2 * D + 1), W)
         self.pos = nn.Parameter(0.02 * torch.randn(self.tokens, W))
         self.action = nn.Embedding(num_classes + 1, W)  # the last row: no action (guidance)
         self.time = nn.Sequential(nn.Linear(W, W), nn.SiLU(), nn.Linear(W, W))
@@ -178,8 +193,9 @@ class MotionFlow(MotionGenerator):
         self.blocks = nn.ModuleList(Block(W, cfg.heads, cfg.ffn) for _ in range(cfg.layers))
         self.out_norm = nn.LayerNorm(W, elementwise_affine=False)
         self.out_ada = nn.Linear(W, 2 * W)
-        self.out = nn.Linear(W, P * D)
-        for m in (self.out_ada, self.out):
+        if not cfg.overlap:
+            self.out = nn.Linear(W, P * D)
+        for m in (self.out_ada,) + (() if cfg.overlap else (self.out,)):
             nn.init.zeros_(m.weight)
             nn.init.zeros_(m.bias)
 
@@ -193,9 +209,15 @@ class MotionFlow(MotionGenerator):
         N = -(-T // P)
         m = known_mask[..., None].to(xt.dtype)
         inp = torch.cat([torch.where(known_mask[..., None], known, xt), known * m, m], -1)
-        if N * P != T:
-            inp = F.pad(inp, (0, 0, 0, N * P - T))
-        h = self.embed(inp.reshape(B, N, -1)) + self.pos[:N]
+        if frames is not None:  # frames past a motion's own length carry nothing (a token may overlap them)
+            inp = inp * (torch.arange(T, device=xt.device)[None] < frames[:, None])[..., None].to(inp.dtype)
+        if self.config.overlap:  # half a patch of zeros at each end, so N windows of 2P frames at stride P
+            inp = F.pad(inp, (0, 0, P // 2, N * P - T + P - P // 2))
+            h = self.embed(inp.transpose(1, 2)).transpose(1, 2) + self.pos[:N]
+        else:
+            if N * P != T:
+                inp = F.pad(inp, (0, 0, 0, N * P - T))
+            h = self.embed(inp.reshape(B, N, -1)) + self.pos[:N]
         c = cond + self.time(timestep_features(t, h.shape[-1]))
         if self.config.shortcut:
             if level is None:
@@ -208,7 +230,11 @@ class MotionFlow(MotionGenerator):
         for block in self.blocks:
             h = block(h, c, mask)
         shift, scale = self.out_ada(c)[:, None].chunk(2, -1)
-        y = self.out(torch.addcmul(shift, self.out_norm(h), 1 + scale)).reshape(B, N * P, D)[:, :T]
+        h = torch.addcmul(shift, self.out_norm(h), 1 + scale)
+        if self.config.overlap:  # (N + 1) P frames, the half patch at each end cut off
+            y = self.out_conv(h.transpose(1, 2)).transpose(1, 2)[:, P // 2 : P // 2 + T]
+        else:
+            y = self.out(h).reshape(B, N * P, D)[:, :T]
         return torch.where(known_mask[..., None], known, y)
 
     def _cond(self, action: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
@@ -261,6 +287,10 @@ class MotionFlow(MotionGenerator):
             wv = wf[:, 1:] * own[:, :-1]
             err = ((pred.diff(dim=1) - x.diff(dim=1)) ** 2).mean(-1)
             terms["velocity"] = cfg.velocity_weight * err.mul(wv).sum() / wv.sum().clamp(min=1)
+        if cfg.accel_weight:
+            wa = wf[:, 2:] * own[:, :-2]
+            err = ((pred.diff(n=2, dim=1) - x.diff(n=2, dim=1)) ** 2).mean(-1)
+            terms["accel"] = cfg.accel_weight * err.mul(wa).sum() / wa.sum().clamp(min=1)
         if n_sc:
             terms["shortcut"] = self._shortcut_loss(x[:n_sc], cond[:n_sc], known_mask[:n_sc], frames[:n_sc], w[:n_sc])
         return terms

@@ -17,8 +17,13 @@ pixel-identity term (Eq. 14) is L1 to the real target frame. Adam 1e-4, batch 10
 Cross-space constraints (with `critic`, a trained `posenet` checkpoint, frozen and not saved
 with the GAN): the pose the critic's F reads off each fake frame is held to the target pose
 (Eq. 12, `pose_weight`), and its identity classifier C must name the reference image's person
-(Eq. 15, `identity_weight`). The GP smoothness term (Eq. 13) needs generated clips, not pairs:
-not built yet.
+(Eq. 15, `identity_weight`). The GP smoothness term (Eq. 13, `smooth_weight`, with `gpdm`, a 2D
+GPDM checkpoint): each step also renders one clip of `sequence_frames` consecutive target poses
+from one reference frame, and -ln p(F(G(y0, S))) under the clip's action GPDM (per pose point,
+the MAP latent path; `GPDM.log_likelihood`) is added. The GPDM is part of this model then (saved
+with it, so resume is exact) and, with `rounds` > 1, refitted `rounds - 1` times during training
+on the poses F reads off the generator's frames of every training clip (Algorithm 1's alternation
+of GPDM fits and GAN epochs; `refit`, called by the trainer's `RefitHook`).
 
 Images are (B, 3, H, W) in [-1, 1]; poses (B, J, 2) in pixels of the frame (mediapipe15).
 """
@@ -56,6 +61,11 @@ class PoseGANConfig:
     critic: str | None = None
     pose_weight: float = 0.0  # Eq. 12: L1 between the critic's pose of the fake and the target pose (/ image size)
     identity_weight: float = 0.0  # Eq. 15: cross-entropy of the critic's identity classifier on the fake
+    # Eq. 13 and Algorithm 1: the GP smoothness of the critic's poses of a generated clip
+    smooth_weight: float = 0.0  # times -ln p per pose point under the action's GPDM
+    gpdm: str | None = None  # the 2D GPDM checkpoint fitted on the real poses (gpdm_weizmann): the first fit
+    sequence_frames: int = 8  # consecutive frames of the clip rendered for Eq. 13 each step
+    rounds: int = 1  # Algorithm 1's outer rounds: the GPDM is refitted on generated clips' poses rounds - 1 times
 
 
 def pose_maps(pose: torch.Tensor, bones: list[tuple[int, int]], size: int, sigma: float, width: float) -> torch.Tensor:
@@ -152,6 +162,55 @@ class PoseGAN(nn.Module):
             nn.init.zeros_(last.weight)
             with torch.no_grad():
                 last.bias[2] = 4.0
+        if cfg.smooth_weight > 0:
+            self._setup_gpdm()
+
+    def _setup_gpdm(self) -> None:
+        """Eq. 13's GPDM as a submodule (its fit is saved with the GAN), first as the checkpoint fitted on real poses."""
+        from motiongen.models.registry import load_checkpoint
+
+        c = self.config
+        if not c.gpdm or c.sequence_frames < 2 or c.rounds < 1:
+            raise MotionGenError("posegan: smooth_weight needs model.gpdm (a 2D GPDM checkpoint), "
+                                 "sequence_frames >= 2 and rounds >= 1")  # fmt: skip
+        gpdm, meta = load_checkpoint(c.gpdm)
+        if type(gpdm).__name__ != "GPDM" or meta["data"]["skeleton"]["name"] != "mediapipe15":
+            raise MotionGenError(f"posegan: model.gpdm {c.gpdm} is not a GPDM over the 2D joints (mediapipe15)")
+        self.gpdm = gpdm.requires_grad_(False)  # its units: pixels times gpdm.scale
+
+    @property
+    def sequence(self) -> int:
+        """Frames of the clip the batcher adds to each batch for Eq. 13 (0: none)."""
+        return self.config.sequence_frames if self.config.smooth_weight > 0 else 0
+
+    def refit_steps(self, total: int) -> list[int]:
+        """Algorithm 1: the steps before which the GPDM is refitted (rounds of equal length)."""
+        r = self.config.rounds if self.config.smooth_weight > 0 else 1
+        return [total * k // r for k in range(1, r)]
+
+    def refit(self, ds) -> None:
+        """Refit the GPDM on the poses the critic reads off the generator's frames of each clip of
+        `ds` (a VideoDataset with poses), each driven by its real poses from its first detected frame."""
+        from motiongen.data.dataset import MotionDataset
+        from motiongen.data.video import frames_to_tensor
+
+        was_training = self.training
+        self.eval()
+        seqs = []
+        with torch.inference_mode():
+            for clip, poses, found in zip(ds.clips, ds.poses, ds.detected):
+                a = int(np.flatnonzero(found)[0])
+                ref = frames_to_tensor(clip[a : a + 1])
+                rp = torch.tensor(poses[a : a + 1, :, :2])
+                out = []
+                for i in range(0, len(clip), 64):
+                    p = torch.tensor(poses[i : i + 64, :, :2])
+                    frames = self.render(ref.expand(len(p), -1, -1, -1), p, rp.expand(len(p), -1, -1))
+                    out.append(self.critic().forward_all(frames)[0])
+                seqs.append(F.pad(torch.cat(out), (0, 1)).numpy())  # (x, y, 0) pixels, as the real poses
+        pose_ds = MotionDataset(seqs, ds.actions, ds.action_names, ds.skeleton, ds.fps, list(ds.names), ds.source)
+        self.gpdm.fit(pose_ds)
+        self.train(was_training)
 
     # ---- generation ----------------------------------------------------------------------------
     def maps(self, pose: torch.Tensor) -> torch.Tensor:
@@ -227,6 +286,13 @@ class PoseGAN(nn.Module):
                 losses["pose"] = c.pose_weight * (pose - batch["pose"]).abs().mean() / c.image_size
             if c.identity_weight > 0:  # Eq. 15
                 losses["identity"] = c.identity_weight * F.cross_entropy(logits, batch["person"])
+        if c.smooth_weight > 0:  # Eq. 13: -ln p(F(G(y0, S))) per pose point, under the action's GPDM
+            S = batch["seq_pose"]
+            n = len(S)
+            clip = self.render(batch["seq_ref"].expand(n, -1, -1, -1), S, batch["seq_ref_pose"].expand(n, -1, -1))
+            pose, _ = self.critic().forward_all(clip)
+            ll = self.gpdm.log_likelihood(F.pad(pose, (0, 1))[None] * self.gpdm.scale, batch["seq_action"])
+            losses["smooth"] = -c.smooth_weight * ll.mean().to(fake.dtype)
         return losses
 
     def generator_parameters(self):

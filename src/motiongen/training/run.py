@@ -26,7 +26,7 @@ from motiongen.training.recipe import (
     recipe_root,
     write_recipe,
 )
-from motiongen.training.trainer import CheckpointHook, EvalHook, ProgressHook, Trainer, setup_distributed
+from motiongen.training.trainer import CheckpointHook, EvalHook, ProgressHook, RefitHook, Trainer, setup_distributed
 
 
 def resolve_config(config: str | None, overrides: list[str], resume: str | None) -> RunConfig:
@@ -145,6 +145,8 @@ def train(
     model = model.to(device)
     d = cfg.data
     clips = {"clip_frames": model.clip_frames} if hasattr(model, "clip_frames") else {}  # a video classifier's windows
+    if getattr(model, "sequence", 0):  # a video GAN's clip for its GP smoothness term
+        clips["sequence"] = model.sequence
     batcher = ds.batcher(d.length, d.scale, d.mirror, cfg.train.seed, device, d.pad_mask, d.chain_clips, d.chain_blend,
                          **clips)  # fmt: skip
     if not dist.is_initialized() or dist.get_rank() == 0:
@@ -156,6 +158,8 @@ def train(
         if not isinstance(model, MotionGenerator):
             raise MotionGenError(f"train.eval_every: model {cfg.model.name!r} does not generate motions")
         hooks.append(EvalHook(cfg.train.eval_every, protocol_eval(cfg, ds, meta), out / "eval.jsonl"))
+    if hasattr(model, "refit_steps"):  # Algorithm 1 of the video GAN: its GPDM refitted between rounds
+        hooks.append(RefitHook(model.refit_steps(cfg.train.steps), lambda: model.refit(ds)))
     trainer = Trainer(model, cfg.train, batcher, meta, hooks + list(extra_hooks or []))
     if resume:
         load_weights(model, resume)

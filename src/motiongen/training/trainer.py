@@ -185,6 +185,18 @@ class EvalHook(HookBase):
                 fh.write(json.dumps({"step": step, **result}) + "\n")
 
 
+class RefitHook(HookBase):
+    """Calls fn() before each of `steps` (a model's alternation of fits and epochs, as the video
+    GAN's Algorithm 1: every rank refits the same way, from the same weights)."""
+
+    def __init__(self, steps: list[int], fn: Callable[[], None]):
+        self.steps, self.fn = set(steps), fn
+
+    def before_step(self, trainer: Trainer, step: int) -> None:
+        if step in self.steps:
+            self.fn()
+
+
 def setup_distributed() -> str:
     """Join the torchrun process group if there is one; return the device to train on."""
     world = int(os.environ.get("WORLD_SIZE", "1"))
