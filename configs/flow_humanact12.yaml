@@ -24,6 +24,7 @@ model:
   shortcut: true
   shortcut_share: 0.25
   steps: 4  # sampling default, chosen by run 1's rule (docs/experiments.md): 4 beat 2 and 1 under all three evaluators
+  guidance: 2.0  # sampling default, chosen by run 3's rule (docs/experiments.md): w = 2 beat 1 under all three evaluators
   context: 20
 train:
   batch_size: 128
