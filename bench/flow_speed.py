@@ -40,9 +40,12 @@ def main() -> None:
               "glocal": load_checkpoint("glocal_humanact12")[0]}  # fmt: skip
     out = {"length": T, "flow_checkpoint": args.flow, "reps": args.reps,
            "load_average_before": [round(v, 2) for v in os.getloadavg()],
-           "flow_default_steps": models["flow"].config.steps}  # fmt: skip
+           "flow_default_steps": models["flow"].config.steps,
+           "flow_default_guidance": models["flow"].config.guidance}  # fmt: skip
     runs = {"a2m_extension": (models["a2m_extension"], {}), "glocal": (models["glocal"], {})}
-    runs.update({f"flow_steps{s}": (models["flow"], {"steps": s}) for s in (1, 2, 4)})
+    flow_runs = {f"flow_steps{s}": {"steps": s} for s in (1, 2, 4)}  # at the default guidance
+    flow_runs.update({f"flow_steps{s}_guidance1": {"steps": s, "guidance": 1.0} for s in (1, 4)})  # none: half the work
+    runs.update({k: (models["flow"], o) for k, o in flow_runs.items()})
     for batch, reps in ((1, args.reps * 6), (1024, args.reps)):
         m = interleaved({k: sampler(v, batch, **o) for k, (v, o) in runs.items()}, reps)
         for k, v in m.items():
@@ -51,13 +54,13 @@ def main() -> None:
         print(batch, m, flush=True)
     peak = max(gemm_rate(2048, 2048, 2048), gemm_rate(15360, 192, 576))
     out["peak_gflops"] = round(peak, 1)
-    for s in (1, 2, 4):
+    for k, o in flow_runs.items():
         with torch.inference_mode():
-            f = flops(sampler(models["flow"], 1024, steps=s)) / 1024
-        rate = out[f"batch1024_flow_steps{s}_motions_per_s"]
-        out.update({f"flow_steps{s}_mflop_per_motion": round(f / 1e6, 2),
-                    f"flow_steps{s}_gflops_at_batch1024": round(f * rate / 1e9, 1),
-                    f"flow_steps{s}_share_of_peak": round(f * rate / (peak * 1e9), 3)})  # fmt: skip
+            f = flops(sampler(models["flow"], 1024, **o)) / 1024
+        rate = out[f"batch1024_{k}_motions_per_s"]
+        out.update({f"{k}_mflop_per_motion": round(f / 1e6, 2),
+                    f"{k}_gflops_at_batch1024": round(f * rate / 1e9, 1),
+                    f"{k}_share_of_peak": round(f * rate / (peak * 1e9), 3)})  # fmt: skip
     out["goals"] = {"batch1_ms": 10, "batch1024_motions_per_s": 1000, "share_of_peak": 0.5}
     write("flow_speed", out)
 

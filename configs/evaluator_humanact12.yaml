@@ -1,7 +1,8 @@
 # The protocol's evaluator (PROTOCOL §1) trained on all HumanAct12 clips: random 60-frame windows,
 # no mirroring. Reproduces src/motiongen/pretrained/evaluator_humanact12 (23.0 min here):
 #   motiongen train --config configs/evaluator_humanact12.yaml
-# `train.seed=N` gives the other evaluators docs/results.md reports under (seeds 1, 2, 3).
+# `train.seed=N` gives the other evaluators docs/results.md reports under (seeds 1 and 2 are shipped:
+# evaluator_humanact12_seed1.yaml, evaluator_humanact12_seed2.yaml).
 data:
   path: ${MOTIONGEN_DATA}/humanact12
   length: 60

@@ -8,6 +8,8 @@
 # chosen by the ablation in docs/video.md: the warping generator (flow + occlusion mask + residual,
 # started as the copied reference), a 3x3 first layer (the 7x7 one costs half the generator's
 # time), and a lighter ResNet than the paper's (16 filters, 4 blocks). One command:
+# The GP smoothness term (Eq. 13) and Algorithm 1's GPDM refits are options (model.smooth_weight,
+# model.gpdm, model.rounds), measured in the ablation and not adopted (docs/video.md).
 #   motiongen train --config configs/video_weizmann.yaml
 data:
   path: ${MOTIONGEN_DATA}/weizmann

@@ -38,6 +38,8 @@ SHIPPED = {
     "humanact12": "a2m_humanact12",
     "cmu": "a2m_cmu",
     "evaluator_humanact12": "evaluator_humanact12",
+    "evaluator_humanact12_seed1": "evaluator_humanact12_seed1",
+    "evaluator_humanact12_seed2": "evaluator_humanact12_seed2",
     "evaluator_cmu": "evaluator_cmu",
     "glocal_humanact12": "glocal_humanact12",
     "glocal_cmu": "glocal_cmu",

@@ -100,14 +100,16 @@ def load_legacy_evaluator(path: str | Path, num_joints: int, num_classes: int) -
 
 
 def load_evaluator(name_or_path: str | Path, num_joints: int, num_classes: int, skeleton_name: str) -> LoadedEvaluator:
-    """A shipped evaluator by dataset name ('humanact12', 'cmu'), one of our checkpoint folders,
+    """A shipped evaluator by dataset name ('humanact12', 'cmu', 'humanact12_seed1') or folder name
+    ('evaluator_humanact12_seed1'), one of our checkpoint folders,
     or a published legacy evaluator file, which gets the layout's protocol preparation (`PROTOCOLS`);
     our checkpoints record their own."""
     p = Path(name_or_path)
     if not p.exists():
         if p.suffix or len(p.parts) > 1:  # a path, not a shipped evaluator's name
             raise MotionGenError(f"{p}: no such evaluator file or folder")
-        p = resolve_checkpoint(f"evaluator_{name_or_path}")
+        name = str(name_or_path)  # 'humanact12' or the folder's own name, 'evaluator_humanact12_seed1'
+        p = resolve_checkpoint(name if name.startswith("evaluator_") else f"evaluator_{name}")
     if p.is_dir():
         net, meta = load_checkpoint(p)
         if not isinstance(net, MotionEvaluator):
