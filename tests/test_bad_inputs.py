@@ -76,8 +76,14 @@ CASES = [
     (["sample", "--num", "10000000", "--out", "{tmp}/existing.npz"], "--num"),
     (["sample", "--num", "50000", "--length", "100000", "--out", "{tmp}/existing.npz"], "GiB"),
     (["sample", "--seed", str(2**70), "--out", "{tmp}/existing.npz"], "--seed"),
-    (["sample", "--checkpoint", "humanact12", "--temperature", "-1", "--out", "{tmp}/existing.npz"], "temperature must be"),
-    (["sample", "--temperature", "1", "--out", "{tmp}/existing.npz"], "the model's sampling options: --steps"),  # the default, flow
+    (
+        ["sample", "--checkpoint", "humanact12", "--temperature", "-1", "--out", "{tmp}/existing.npz"],
+        "temperature must be",
+    ),
+    (
+        ["sample", "--temperature", "1", "--out", "{tmp}/existing.npz"],
+        "the model's sampling options: --steps",
+    ),  # the default, flow
     (["sample", "--guidance", "-1", "--out", "{tmp}/existing.npz"], "guidance"),
     (["sample", "--no-such-option", "1", "--out", "{tmp}/existing.npz"], "unrecognized"),
     (["render", "{tmp}/good.npz", "--out", "{tmp}/x.gif", "--max", "0"], "--max"),
