@@ -34,6 +34,7 @@ def main() -> None:
     test = load_dataset(data_root() / "weizmann", "video_poses", split="test")
     train = load_dataset(data_root() / "weizmann", "video_poses", split="train")
     scale = gen.scale
+    train_speed = np.array([speed_jitter(c, train.fps)[0] for c in train.clips])  # what the GPDM was fitted to
     rows, real_stats, fake_stats, motions, titles = {}, [], [], [], []
     for a, name in enumerate(test.action_names):
         idx = [i for i in range(len(test)) if test.actions[i] == a]
@@ -49,13 +50,11 @@ def main() -> None:
             motions += [clip, fake]
             titles += [f"{test.names[i]} real", f"{name} GPDM"]
         rs, fs = np.array(real_stats[-len(idx) :]), np.array(fake_stats[-len(idx) :])
-        own = [speed_jitter(c, test.fps)[0] for c, y in zip(train.clips, train.actions) if y == a]
         rows[name] = {"held_out_log_likelihood_per_point": round(float(np.mean(lls)), 3), "clips": len(idx),
                       "real_speed": round(float(rs[:, 0].mean()), 3), "sample_speed": round(float(fs[:, 0].mean()), 3),
                       "speed_ratio": round(float(fs[:, 0].mean() / rs[:, 0].mean()), 3),
-                      "training_persons_speed": round(float(np.mean(own)), 3)}  # fmt: skip
+                      "training_persons_speed": round(float(train_speed[train.actions == a].mean()), 3)}  # fmt: skip
     r, f = np.array(real_stats), np.array(fake_stats)
-    train_speed = np.mean([speed_jitter(c, train.fps)[0] for c in train.clips])
     figures = {
         "checkpoint": args.checkpoint,
         "held_out_persons": sorted(set(test.names)),
@@ -64,8 +63,8 @@ def main() -> None:
         "sample_speed_px_per_frame": round(float(f[:, 0].mean()), 3),
         "speed_ratio": round(float(f[:, 0].mean() / r[:, 0].mean()), 3),
         # the training persons' own clips, the speed the GPDM was fitted to, over the held-out persons'
-        "training_persons_speed_px_per_frame": round(float(train_speed), 3),
-        "training_over_held_out_speed": round(float(train_speed / r[:, 0].mean()), 3),
+        "training_persons_speed_px_per_frame": round(float(train_speed.mean()), 3),
+        "training_over_held_out_speed": round(float(train_speed.mean() / r[:, 0].mean()), 3),
         "real_jitter_px_per_s3": round(float(r[:, 1].mean()), 1),
         "sample_jitter_px_per_s3": round(float(f[:, 1].mean()), 1),
         "jitter_ratio": round(float(f[:, 1].mean() / r[:, 1].mean()), 3),

@@ -180,8 +180,6 @@ class MotionFlow(MotionGenerator):
         if cfg.overlap:  # a frame is read by, and written as the sum of, the two tokens that cover it
             self.embed = nn.Conv1d(2 * D + 1, W, 2 * P, stride=P)
             self.out_conv = nn.ConvTranspose1d(W, D, 2 * P, stride=P)
-            nn.init.zeros_(self.out_conv.weight)
-            nn.init.zeros_(self.out_conv.bias)
         else:
             self.embed = nn.Linear(P * (2 * D + 1), W)
         self.pos = nn.Parameter(0.02 * torch.randn(self.tokens, W))
@@ -195,7 +193,7 @@ class MotionFlow(MotionGenerator):
         self.out_ada = nn.Linear(W, 2 * W)
         if not cfg.overlap:
             self.out = nn.Linear(W, P * D)
-        for m in (self.out_ada,) + (() if cfg.overlap else (self.out,)):
+        for m in (self.out_ada, self.out_conv if cfg.overlap else self.out):  # the output starts at zero
             nn.init.zeros_(m.weight)
             nn.init.zeros_(m.bias)
 
