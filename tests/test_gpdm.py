@@ -87,6 +87,18 @@ def test_dynamics_continue_the_cycle(fitted):
     assert abs(angle[-1] - angle[0]) > math.pi  # it moved more than half a turn, not stuck at a point
 
 
+def test_project_lands_near_its_pose_and_nearest_on_a_trajectory(fitted):
+    """Eq. 18's projection explains an unseen pose at least as well as the nearest training latent
+    it starts from; steps=0 returns that training latent itself (the `start_latent="nearest"` start)."""
+    m, _ = fitted
+    y = torch.tensor(circle_sequences(1, 6, seed=5)[0], dtype=F64) * 1.3  # another body's poses
+    dims = torch.ones(9, dtype=torch.bool)
+    near, proj = m.project(y, dims, steps=0), m.project(y, dims)
+    assert bool((torch.cdist(near, m.X_).min(1).values == 0).all())  # on the fitted trajectories
+    assert float(m._pose_nll(y, proj, dims).sum()) <= float(m._pose_nll(y, near, dims).sum()) + 1e-9
+    assert float(torch.cdist(proj, m.X_).min(1).values.max()) > 0  # it moved off them
+
+
 def test_likelihood_gradient_numerically(fitted):
     m, _ = fitted
     y = torch.tensor(circle_sequences(1, 6, seed=3)[0], dtype=F64)[None]

@@ -243,3 +243,52 @@ def test_gp_smoothness_term_and_algorithm_1_refits(tmp_path):
         assert torch.equal(x, y), k
     with pytest.raises(MotionGenError, match="model.gpdm"):
         PoseGAN(PoseGANConfig(filters=4, blocks=1, smooth_weight=1.0), MP.bones)
+
+
+def test_critic_refresh_fine_tunes_the_critic_on_generated_frames(tmp_path, monkeypatch):
+    """With `critic_refresh` the critic is part of the GAN (saved with it), fine-tuned before every
+    `critic_refresh`-th step on generated frames labelled by MediaPipe (a stub here: synthetic
+    frames show no person), and resume stays exact."""
+    import motiongen.data.poses2d as poses2d
+
+    def stub(frames, **_):  # a "pose" that depends on the frame, found in 3 frames of 4
+        T = len(frames)
+        p = np.zeros((T, 15, 3), np.float32)
+        p[..., :2] = 20 + frames.reshape(T, -1)[:, :30].reshape(T, 15, 2) / 10
+        return p, np.arange(T) % 4 != 0
+
+    monkeypatch.setattr(poses2d, "estimate_poses", stub)
+    ds = synthetic_video(n=4, T=12)
+    train(resolve_config(str(ROOT / "configs" / "tiny" / "posenet.yaml"), [f"train.out_dir={tmp_path}/f"], None),
+          dataset=ds, quiet=True)  # fmt: skip
+    over = [f"model.critic={tmp_path}/f", "model.pose_weight=10", "model.critic_refresh=2",
+            "model.refresh_frames=8", "model.refresh_steps=3"]  # fmt: skip
+    tiny = str(ROOT / "configs" / "tiny" / "posegan.yaml")
+    a_cfg = resolve_config(tiny, over + [f"train.out_dir={tmp_path}/a"], None)
+    gan = PoseGAN(a_cfg.model, MP.bones, 4)
+    assert gan.critic_steps(5) == [2, 4]
+    before = {k: v.clone() for k, v in gan.critic().state_dict().items()}
+    report = gan.refresh_critic(ds, 2)
+    assert report["found"] == 0.75 and report["critic_error_px_after"] < report["critic_error_px_before"]
+    assert any(not torch.equal(before[k], v) for k, v in gan.critic().state_dict().items())
+    assert not any(p.requires_grad for p in gan.critic().parameters())  # frozen again for the GAN's steps
+    assert all(not n.startswith("critic_net") for n, _ in [(n, p) for n, p in gan.named_parameters()
+                                                           if p in set(gan.generator_parameters())])  # fmt: skip
+    train(a_cfg, dataset=ds, quiet=True)
+    a, _ = load_checkpoint(tmp_path / "a")
+    assert any(k.startswith("critic_net.") for k in a.state_dict())
+    assert len((tmp_path / "a" / "critic_refresh.jsonl").read_text().splitlines()) == 1  # before step 2 of 4
+    from motiongen.training.trainer import HookBase
+
+    class Kill(HookBase):
+        def after_step(self, trainer, step, logs):
+            if step == 3:
+                raise KeyboardInterrupt
+
+    b_cfg = resolve_config(tiny, over + [f"train.out_dir={tmp_path}/b"], None)
+    with pytest.raises(KeyboardInterrupt):
+        train(b_cfg, dataset=ds, quiet=True, extra_hooks=[Kill()])
+    train(b_cfg, resume=str(tmp_path / "b"), dataset=ds, quiet=True)
+    b, _ = load_checkpoint(tmp_path / "b")
+    for (k, x), y in zip(a.state_dict().items(), b.state_dict().values()):
+        assert torch.equal(x, y), k

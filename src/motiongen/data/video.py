@@ -126,9 +126,14 @@ class VideoDataset:
             return self
         if which not in ("train", "test"):
             raise MotionGenError(f"split {which!r}: choose train, test or all")
-        keep = [i for i, p in enumerate(self.persons) if (p in WEIZMANN_TEST_PERSONS) == (which == "test")]
+        return self.persons_subset([p for p in self.persons if (p in WEIZMANN_TEST_PERSONS) == (which == "test")],
+                                   f"the {which} persons")  # fmt: skip
+
+    def persons_subset(self, persons, what: str = "") -> VideoDataset:
+        """The clips of the given persons (a validation fold inside the training persons, say)."""
+        keep = [i for i, p in enumerate(self.persons) if p in set(persons)]
         if not keep:
-            raise MotionGenError(f"{self.source}: no clip of the {which} persons")
+            raise MotionGenError(f"{self.source}: no clip of {what or 'persons ' + ', '.join(sorted(set(persons)))}")
         pick = lambda xs: None if xs is None else [xs[i] for i in keep]  # noqa: E731
         return VideoDataset([self.clips[i] for i in keep], self.actions[keep], self.action_names, pick(self.persons),
                             self.fps, pick(self.names), self.source, pick(self.files), pick(self.poses),

@@ -80,6 +80,10 @@ class GPDMConfig:
     # its floor (bones stay rigid; a pose the class never showed jumps at the next frame); N > 0
     # keeps the root's offset and fades the rest of the difference out over N frames (no jump)
     start_blend: int = 0
+    # sampling from a given pose, its start latent: "project" minimises -ln p(pose | x) (Eq. 18),
+    # which can land off the class's trajectories for an unseen person's pose (the path then travels
+    # back to them, fast); "nearest" takes the latent of the nearest training pose, on a trajectory
+    start_latent: Literal["project", "nearest"] = "project"
     kappa: float = 1e3  # std of the Gaussian prior on each w_k
     subset_seed: int = 0  # which clips of a class go in when they hold more than max_frames points
     noise_scale: float = 1.0  # sampling: latent noise, times the dynamics GP's predictive std
@@ -316,13 +320,15 @@ class ClassGPDM(nn.Module):
 
     def project(self, y: torch.Tensor, dims: torch.Tensor | None = None, steps: int = 30) -> torch.Tensor:
         """Latents (M, d) of pose vectors (M, D): argmin_x -ln p(y | x) (the paper's Eq. 18) over the
-        dims known (`dims`, bool (D,); all by default), from the nearest training pose's latent."""
+        dims known (`dims`, bool (D,); all by default), from the nearest training pose's latent
+        (`steps` L-BFGS iterations; 0 returns that latent)."""
         y = y.to(F64)
         dims = torch.ones(self.dim, dtype=torch.bool) if dims is None else dims
         Y = self.Y_.to(F64)
         d2 = (((y[:, None, dims] - Y[None, :, dims]) * self.w_[dims]) ** 2).sum(-1)
         x = self.X_[d2.argmin(1)].clone().requires_grad_(True)
-        _lbfgs([x], lambda: self._pose_nll(y, x, dims).sum(), steps)
+        if steps:  # 0: the nearest training pose's latent itself
+            _lbfgs([x], lambda: self._pose_nll(y, x, dims).sum(), steps)
         return x.detach()
 
     def path_log_likelihood(self, y: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
@@ -375,6 +381,8 @@ class GPDM(MotionGenerator):
                      check_nonnegative),
         SampleOption("sampler", str, "mean (mean + noise, step by step) or hmc (the whole path)",
                      lambda v, n: _check_choice(v, n, ("mean", "hmc"))),
+        SampleOption("start_latent", str, "from a given pose: project (Eq. 18) or nearest (the nearest training "
+                     "pose's latent, on a trajectory)", lambda v, n: _check_choice(v, n, ("project", "nearest"))),
     )  # fmt: skip
 
     @classmethod
@@ -467,7 +475,7 @@ class GPDM(MotionGenerator):
                                dtype=F64),
         }  # fmt: skip
 
-    def _sample(self, action, length, noise, generator, initial_pose, action_weights, noise_scale, sampler):
+    def _sample(self, action, length, noise, generator, initial_pose, action_weights, noise_scale, sampler, start_latent):
         self._check_fitted(action)
         B, J, s = len(action), self.num_joints, self.config.frame_step
         noise = noise or self.make_noise(B, length, generator)
@@ -491,7 +499,7 @@ class GPDM(MotionGenerator):
                 dims[-3:] = False  # the root's height over some clip's start, and (one pose) its speed: unknown
                 if K > s:
                     dims[-3:] = self.up.abs() < 0.5  # the horizontal speed is known
-                x0 = m.project(feats[:, -1], dims)
+                x0 = m.project(feats[:, -1], dims, steps=0 if start_latent == "nearest" else 30)
                 root0 = g[:, K - 1, self.root]
             path = [x0]
             for i in range(1, n):

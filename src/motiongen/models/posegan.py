@@ -66,6 +66,14 @@ class PoseGANConfig:
     gpdm: str | None = None  # the 2D GPDM checkpoint fitted on the real poses (gpdm_weizmann): the first fit
     sequence_frames: int = 8  # consecutive frames of the clip rendered for Eq. 13 each step
     rounds: int = 1  # Algorithm 1's outer rounds: the GPDM is refitted on generated clips' poses rounds - 1 times
+    # beyond the paper: every this many steps the critic is fine-tuned on the generator's current
+    # frames, labelled by MediaPipe, beside real frames, so F keeps reading what MediaPipe reads
+    # (a frozen F, trained on real frames only, can be met by patterns only it sees); 0: frozen
+    critic_refresh: int = 0
+    refresh_frames: int = 200  # generated frames read by MediaPipe per refresh
+    refresh_steps: int = 100  # the critic's optimizer steps per refresh (batch 20: half generated, half real;
+    # its identity classifier C on the real half only, so that it stays a test of appearance)
+    refresh_lr: float = 1e-4
 
 
 def pose_maps(pose: torch.Tensor, bones: list[tuple[int, int]], size: int, sigma: float, width: float) -> torch.Tensor:
@@ -164,6 +172,10 @@ class PoseGAN(nn.Module):
                 last.bias[2] = 4.0
         if cfg.smooth_weight > 0:
             self._setup_gpdm()
+        if cfg.critic_refresh > 0:  # the critic changes during training: a submodule, saved with the GAN
+            if cfg.refresh_frames < 1 or cfg.refresh_steps < 1:
+                raise MotionGenError("posegan: critic_refresh needs refresh_frames >= 1 and refresh_steps >= 1")
+            self.critic_net = self._load_critic()
 
     def _setup_gpdm(self) -> None:
         """Eq. 13's GPDM as a submodule (its fit is saved with the GAN), first as the checkpoint fitted on real poses."""
@@ -187,6 +199,50 @@ class PoseGAN(nn.Module):
         """Algorithm 1: the steps before which the GPDM is refitted (rounds of equal length)."""
         r = self.config.rounds if self.config.smooth_weight > 0 else 1
         return [total * k // r for k in range(1, r)]
+
+    def critic_steps(self, total: int) -> list[int]:
+        """The steps before which the critic is fine-tuned on generated frames (`critic_refresh`)."""
+        every = self.config.critic_refresh
+        return list(range(every, total, every)) if every > 0 else []
+
+    def refresh_critic(self, ds, step: int) -> dict:
+        """Fine-tune the critic on `refresh_frames` frames the generator makes now of training pairs
+        of `ds`, each labelled by MediaPipe's pose of it (frames where it finds no plausible person
+        are left out), batches half generated, half real. Drawn from an rng seeded by the step, so
+        resume is exact. Returns what happened (frames found, the critic's error before and after)."""
+        from motiongen.data.poses2d import estimate_poses
+        from motiongen.data.video import tensor_to_frames
+
+        c, net = self.config, self.critic()
+        draw = ds.batcher(0, 1.0, False, 1_000_003 + step)
+        b = draw(0, c.refresh_frames)
+        with torch.inference_mode():
+            fake = torch.cat([self.render(b["ref"][i : i + 50], b["pose"][i : i + 50], b["ref_pose"][i : i + 50])
+                              for i in range(0, c.refresh_frames, 50)])  # fmt: skip
+        frames = tensor_to_frames(fake)
+        poses, found = estimate_poses(frames, video_mode=False)
+        out = {"step": step, "found": float(found.mean())}
+        if found.sum() < 2:
+            return out
+        gen_img, gen_pose = fake[found].clone(), torch.tensor(poses[found, :, :2])
+        err = lambda: float((net.pose(gen_img) - gen_pose).norm(dim=-1).mean())  # noqa: E731
+        out["critic_error_px_before"] = round(err(), 3)
+        net.requires_grad_(True)
+        opt = torch.optim.Adam(net.parameters(), lr=c.refresh_lr, betas=(0.5, 0.999))
+        g = torch.Generator().manual_seed(step)
+        for k in range(c.refresh_steps):
+            i = torch.randint(len(gen_img), (10,), generator=g)
+            real = draw(k + 1, 10)
+            pose, logits = net.forward_all(torch.cat([gen_img[i], real["target"]]))
+            loss = (pose - torch.cat([gen_pose[i], real["pose"]])).abs().mean()
+            if net.num_persons and net.config.identity_weight:  # C on real frames only: it stays a test of appearance
+                loss = loss + net.config.identity_weight * F.cross_entropy(logits[10:], real["person"])
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+        net.requires_grad_(False)
+        out["critic_error_px_after"] = round(err(), 3)
+        return out
 
     def refit(self, ds) -> None:
         """Refit the GPDM on the poses the critic reads off the generator's frames of each clip of
@@ -262,18 +318,25 @@ class PoseGAN(nn.Module):
         return {"lsgan": 0.5 * ((real - 1) ** 2).mean() + 0.5 * (fake**2).mean()}
 
     def critic(self) -> nn.Module:
-        """The frozen posenet of the cross-space terms, loaded once (not part of this model's weights)."""
+        """The posenet of the cross-space terms: frozen and loaded once (not part of this model's
+        weights), or, with `critic_refresh`, the submodule that training fine-tunes."""
+        if "critic_net" in self._modules:
+            return self.critic_net
         if self.__dict__.get("_critic") is None:
-            from motiongen.models.registry import load_checkpoint
-
-            if not self.config.critic:
-                raise MotionGenError("posegan: pose_weight / identity_weight need model.critic (a posenet checkpoint)")
-            net, _ = load_checkpoint(self.config.critic)
-            if type(net).__name__ != "PoseNet":
-                raise MotionGenError(f"posegan: model.critic {self.config.critic} is a {type(net).__name__}, "
-                                     "not a posenet")  # fmt: skip
-            self.__dict__["_critic"] = net.eval().requires_grad_(False)
+            self.__dict__["_critic"] = self._load_critic()
         return self.__dict__["_critic"]
+
+    def _load_critic(self) -> nn.Module:
+        from motiongen.models.registry import load_checkpoint
+
+        if not self.config.critic:
+            raise MotionGenError("posegan: pose_weight / identity_weight / critic_refresh need model.critic "
+                                 "(a posenet checkpoint)")  # fmt: skip
+        net, _ = load_checkpoint(self.config.critic)
+        if type(net).__name__ != "PoseNet":
+            raise MotionGenError(f"posegan: model.critic {self.config.critic} is a {type(net).__name__}, "
+                                 "not a posenet")  # fmt: skip
+        return net.eval().requires_grad_(False)
 
     def generator_losses(self, batch: dict, fake: torch.Tensor) -> dict:
         c = self.config

@@ -186,15 +186,15 @@ class EvalHook(HookBase):
 
 
 class RefitHook(HookBase):
-    """Calls fn() before each of `steps` (a model's alternation of fits and epochs, as the video
+    """Calls fn(step) before each of `steps` (a model's alternation of fits and epochs, as the video
     GAN's Algorithm 1: every rank refits the same way, from the same weights)."""
 
-    def __init__(self, steps: list[int], fn: Callable[[], None]):
+    def __init__(self, steps: list[int], fn: Callable[[int], None]):
         self.steps, self.fn = set(steps), fn
 
     def before_step(self, trainer: Trainer, step: int) -> None:
         if step in self.steps:
-            self.fn()
+            self.fn(step)
 
 
 def setup_distributed() -> str:
