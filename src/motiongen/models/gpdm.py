@@ -475,7 +475,9 @@ class GPDM(MotionGenerator):
                                dtype=F64),
         }  # fmt: skip
 
-    def _sample(self, action, length, noise, generator, initial_pose, action_weights, noise_scale, sampler, start_latent):
+    def _sample(
+        self, action, length, noise, generator, initial_pose, action_weights, noise_scale, sampler, start_latent
+    ):
         self._check_fitted(action)
         B, J, s = len(action), self.num_joints, self.config.frame_step
         noise = noise or self.make_noise(B, length, generator)
