@@ -69,7 +69,7 @@ def validate(seed: int) -> None:
     from pathlib import Path
 
     from motiongen.data.video import load_video_dataset
-    from motiongen.training.run import resolve_config, run
+    from motiongen.training.run import resolve_config, train as fit_recipe
 
     recipe = Path(__file__).resolve().parents[1] / "configs" / "gpdm_weizmann.yaml"
     train = load_video_dataset(data_root() / "weizmann").split("train").with_poses(progress=False)
@@ -79,7 +79,7 @@ def validate(seed: int) -> None:
         fit = train.persons_subset([p for p in persons if p not in val]).pose_dataset()
         with tempfile.TemporaryDirectory() as tmp:
             cfg = resolve_config(str(recipe), [f"train.out_dir={tmp}"], None)
-            run(cfg, dataset=fit, quiet=True)
+            fit_recipe(cfg, dataset=fit, quiet=True)
             gen = load_pretrained(Path(tmp) / "checkpoint")
         ds = train.persons_subset(val).pose_dataset()
         for choice in ("project", "nearest"):

@@ -29,6 +29,24 @@ def synthetic_video(n=3, T=8) -> VideoDataset:
                         [f"c{i}" for i in range(n)], "synthetic", poses=poses, detected=detected)  # fmt: skip
 
 
+def assert_interrupted_resume_is_exact(a, cfg, ds) -> None:
+    """Ctrl-C after step 3 (the trainer saves), then resume: the weights end equal to `a`'s, a
+    model trained without the break (refits and refreshes before a saved step are not redone)."""
+    from motiongen.training.trainer import HookBase
+
+    class Kill(HookBase):
+        def after_step(self, trainer, step, logs):
+            if step == 3:
+                raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, dataset=ds, quiet=True, extra_hooks=[Kill()])
+    train(cfg, resume=cfg.train.out_dir, dataset=ds, quiet=True)
+    b, _ = load_checkpoint(cfg.train.out_dir)
+    for (k, x), y in zip(a.state_dict().items(), b.state_dict().values()):
+        assert torch.equal(x, y), k
+
+
 def test_pose_maps_peak_at_the_joints_and_along_the_bones():
     pose = torch.tensor([[[10.5, 20.5], [40.5, 20.5]]])
     m = pose_maps(pose, [(0, 1)], 64, 1.5, 1.0)
@@ -227,20 +245,7 @@ def test_gp_smoothness_term_and_algorithm_1_refits(tmp_path):
     train(gan_cfg, dataset=ds, quiet=True)  # 4 steps, the GPDM refitted before step 2
     a, _ = load_checkpoint(tmp_path / "a")
     assert not torch.equal(a.gpdm.classes[0].X_, before)  # refitted, and saved with the GAN
-    from motiongen.training.trainer import HookBase
-
-    class Kill(HookBase):  # Ctrl-C after step 3: the trainer saves, a resume refits nothing more
-        def after_step(self, trainer, step, logs):
-            if step == 3:
-                raise KeyboardInterrupt
-
-    b_cfg = resolve_config(tiny, over + [f"train.out_dir={tmp_path}/b"], None)
-    with pytest.raises(KeyboardInterrupt):
-        train(b_cfg, dataset=ds, quiet=True, extra_hooks=[Kill()])
-    train(b_cfg, resume=str(tmp_path / "b"), dataset=ds, quiet=True)
-    b, _ = load_checkpoint(tmp_path / "b")
-    for (k, x), y in zip(a.state_dict().items(), b.state_dict().values()):
-        assert torch.equal(x, y), k
+    assert_interrupted_resume_is_exact(a, resolve_config(tiny, over + [f"train.out_dir={tmp_path}/b"], None), ds)
     with pytest.raises(MotionGenError, match="model.gpdm"):
         PoseGAN(PoseGANConfig(filters=4, blocks=1, smooth_weight=1.0), MP.bones)
 
@@ -278,17 +283,4 @@ def test_critic_refresh_fine_tunes_the_critic_on_generated_frames(tmp_path, monk
     a, _ = load_checkpoint(tmp_path / "a")
     assert any(k.startswith("critic_net.") for k in a.state_dict())
     assert len((tmp_path / "a" / "critic_refresh.jsonl").read_text().splitlines()) == 1  # before step 2 of 4
-    from motiongen.training.trainer import HookBase
-
-    class Kill(HookBase):
-        def after_step(self, trainer, step, logs):
-            if step == 3:
-                raise KeyboardInterrupt
-
-    b_cfg = resolve_config(tiny, over + [f"train.out_dir={tmp_path}/b"], None)
-    with pytest.raises(KeyboardInterrupt):
-        train(b_cfg, dataset=ds, quiet=True, extra_hooks=[Kill()])
-    train(b_cfg, resume=str(tmp_path / "b"), dataset=ds, quiet=True)
-    b, _ = load_checkpoint(tmp_path / "b")
-    for (k, x), y in zip(a.state_dict().items(), b.state_dict().values()):
-        assert torch.equal(x, y), k
+    assert_interrupted_resume_is_exact(a, resolve_config(tiny, over + [f"train.out_dir={tmp_path}/b"], None), ds)

@@ -13,6 +13,7 @@ from motiongen.cli import main
 from motiongen.data import load_motions, save_motions
 from motiongen.data.poses2d import fill_missing, plausible
 from motiongen.data.video import WEIZMANN_TEST_PERSONS, read_frames, read_weizmann, weizmann_persons
+from motiongen.errors import MotionGenError
 from motiongen.skeleton import Skeleton, get_skeleton
 from motiongen.skeleton.projection import project_to_2d
 
@@ -144,6 +145,10 @@ def test_weizmann_reads_with_every_clip_assigned_a_person(real_data):
     test, train = ds.split("test"), ds.split("train")
     assert len(set(test.persons)) >= 3 and not set(test.persons) & set(train.persons)
     assert set(test.persons) == set(WEIZMANN_TEST_PERSONS) and len(test) + len(train) == 36
+    fold = train.persons_subset(sorted(set(train.persons))[::2])  # a validation fold inside the training persons
+    assert 0 < len(fold) < len(train) and set(fold.persons) < set(train.persons)
+    with pytest.raises(MotionGenError, match="no clip of persons p99"):
+        train.persons_subset(["p99"])
 
 
 @pytest.mark.realdata
