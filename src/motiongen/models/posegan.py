@@ -23,7 +23,10 @@ from one reference frame, and -ln p(F(G(y0, S))) under the clip's action GPDM (p
 the MAP latent path; `GPDM.log_likelihood`) is added. The GPDM is part of this model then (saved
 with it, so resume is exact) and, with `rounds` > 1, refitted `rounds - 1` times during training
 on the poses F reads off the generator's frames of every training clip (Algorithm 1's alternation
-of GPDM fits and GAN epochs; `refit`, called by the trainer's `RefitHook`).
+of GPDM fits and GAN epochs; `refit`, called by the trainer's `RefitHook`). Beyond the paper,
+with `critic_refresh` N the critic is part of this model too and is fine-tuned before every N-th
+step on the generator's current frames, labelled by MediaPipe (`refresh_critic`; measured, not
+adopted: docs/video.md).
 
 Images are (B, 3, H, W) in [-1, 1]; poses (B, J, 2) in pixels of the frame (mediapipe15).
 """
