@@ -63,13 +63,14 @@ def ratios(r: np.ndarray, f: np.ndarray) -> dict:
 
 
 def validate(seed: int) -> None:
-    """Two folds inside the training persons: the recipe fitted on three of them, measured on the
-    other three, for each start-latent choice. Chooses without touching the held-out persons."""
+    """Two folds inside the training persons: the recipe fitted on every other one of them, measured
+    on the rest, for each start-latent choice. Chooses without touching the held-out persons."""
     import tempfile
     from pathlib import Path
 
     from motiongen.data.video import load_video_dataset
-    from motiongen.training.run import resolve_config, train as fit_recipe
+    from motiongen.training.run import resolve_config
+    from motiongen.training.run import train as fit_recipe
 
     recipe = Path(__file__).resolve().parents[1] / "configs" / "gpdm_weizmann.yaml"
     train = load_video_dataset(data_root() / "weizmann").split("train").with_poses(progress=False)
