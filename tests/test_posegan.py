@@ -277,8 +277,8 @@ def test_critic_refresh_fine_tunes_the_critic_on_generated_frames(tmp_path, monk
     assert report["found"] == 0.75 and report["critic_error_px_after"] < report["critic_error_px_before"]
     assert any(not torch.equal(before[k], v) for k, v in gan.critic().state_dict().items())
     assert not any(p.requires_grad for p in gan.critic().parameters())  # frozen again for the GAN's steps
-    assert all(not n.startswith("critic_net") for n, _ in [(n, p) for n, p in gan.named_parameters()
-                                                           if p in set(gan.generator_parameters())])  # fmt: skip
+    generator_ids = {id(p) for p in gan.generator_parameters()}
+    assert not any(id(p) in generator_ids for p in gan.critic().parameters())  # G's optimizer never moves F
     train(a_cfg, dataset=ds, quiet=True)
     a, _ = load_checkpoint(tmp_path / "a")
     assert any(k.startswith("critic_net.") for k in a.state_dict())

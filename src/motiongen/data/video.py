@@ -131,9 +131,10 @@ class VideoDataset:
 
     def persons_subset(self, persons, what: str = "") -> VideoDataset:
         """The clips of the given persons (a validation fold inside the training persons, say)."""
-        keep = [i for i, p in enumerate(self.persons) if p in set(persons)]
+        wanted = set(persons)
+        keep = [i for i, p in enumerate(self.persons) if p in wanted]
         if not keep:
-            raise MotionGenError(f"{self.source}: no clip of {what or 'persons ' + ', '.join(sorted(set(persons)))}")
+            raise MotionGenError(f"{self.source}: no clip of {what or 'persons ' + ', '.join(sorted(wanted))}")
         pick = lambda xs: None if xs is None else [xs[i] for i in keep]  # noqa: E731
         return VideoDataset([self.clips[i] for i in keep], self.actions[keep], self.action_names, pick(self.persons),
                             self.fps, pick(self.names), self.source, pick(self.files), pick(self.poses),

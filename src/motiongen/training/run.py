@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Callable
@@ -162,9 +161,8 @@ def train(
     if hasattr(model, "refit_steps"):  # Algorithm 1 of the video GAN: its GPDM refitted between rounds
         hooks.append(RefitHook(model.refit_steps(cfg.train.steps), lambda step: model.refit(ds)))
     if hasattr(model, "critic_steps"):  # the video GAN's critic, fine-tuned on generated frames
-        log = out / "critic_refresh.jsonl"
-        hooks.append(RefitHook(model.critic_steps(cfg.train.steps), lambda step: _append_line(
-            log, model.refresh_critic(ds, step))))  # fmt: skip
+        hooks.append(RefitHook(model.critic_steps(cfg.train.steps), lambda step: model.refresh_critic(ds, step),
+                               out / "critic_refresh.jsonl"))  # fmt: skip
     trainer = Trainer(model, cfg.train, batcher, meta, hooks + list(extra_hooks or []))
     if resume:
         load_weights(model, resume)
@@ -252,10 +250,3 @@ def train_phases(
         resume = phase.config.train.out_dir if state == "partial" else None
         result = train(phase.config, resume=resume, quiet=quiet, dataset=dataset, extra_hooks=extra_hooks)
     return result
-
-
-def _append_line(path: Path, record: dict) -> None:
-    """One JSON line (a refit's report) appended to a run's log."""
-    if not dist.is_initialized() or dist.get_rank() == 0:
-        with open(path, "a") as fh:
-            fh.write(json.dumps(record) + "\n")

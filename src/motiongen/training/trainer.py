@@ -187,14 +187,18 @@ class EvalHook(HookBase):
 
 class RefitHook(HookBase):
     """Calls fn(step) before each of `steps` (a model's alternation of fits and epochs, as the video
-    GAN's Algorithm 1: every rank refits the same way, from the same weights)."""
+    GAN's Algorithm 1: every rank refits the same way, from the same weights); with `log_file`, the
+    dict fn returns (what the refit did) is recorded there by rank 0."""
 
-    def __init__(self, steps: list[int], fn: Callable[[int], None]):
-        self.steps, self.fn = set(steps), fn
+    def __init__(self, steps: list[int], fn: Callable[[int], dict | None], log_file: str | Path | None = None):
+        self.steps, self.fn, self.log_file = set(steps), fn, log_file
 
     def before_step(self, trainer: Trainer, step: int) -> None:
         if step in self.steps:
-            self.fn(step)
+            report = self.fn(step)
+            if self.log_file and report is not None and trainer.rank == 0:
+                with open(self.log_file, "a") as fh:
+                    fh.write(json.dumps(report) + "\n")
 
 
 def setup_distributed() -> str:
