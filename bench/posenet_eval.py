@@ -3,7 +3,7 @@ MediaPipe's poses on the held-out persons' frames (people it never saw) and on t
 persons', and the identity classifier C's accuracy on the training persons' frames (the only
 people it knows), per clip, with 95% intervals over clips. Writes bench/results/posenet_weizmann.json.
 
-    MOTIONGEN_DATA=... python bench/posenet_eval.py [--checkpoint posenet_weizmann]
+    MOTIONGEN_DATA=... python bench/posenet_eval.py [--checkpoint posenet_weizmann] [--name posenet_weizmann]
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from motiongen.models.registry import load_checkpoint
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--checkpoint", default="posenet_weizmann")
+    ap.add_argument("--name", default="posenet_weizmann", help="bench/results/NAME.json")
     args = ap.parse_args()
     torch.set_num_threads(2)
     net, meta = load_checkpoint(args.checkpoint)
@@ -43,7 +44,7 @@ def main() -> None:
         if correct:
             out["train_identity_accuracy"] = interval(correct, 3)
     out["note"] = "pose L1: |dx| + |dy| per joint, mean over a clip's frames with a detected pose, 64x64 frames"
-    write("posenet_weizmann", out)
+    write(args.name, out)
 
 
 if __name__ == "__main__":

@@ -66,15 +66,17 @@ def gemm_rate(m: int, k: int, n: int, seconds: float = 1.0) -> float:
 
 
 def _flow_model():
-    """The shipped MotionFlow, or its recipe's architecture with random weights where it is not shipped."""
+    """The default generator (MotionFlow's one-step student), or its recipe's architecture with
+    random weights where it is not shipped."""
+    from motiongen import DEFAULT_GENERATOR
     from motiongen.checkpoint import PRETRAINED
     from motiongen.models import load_checkpoint
     from motiongen.models.flow import FlowConfig, MotionFlow
     from motiongen.training.recipe import load_recipe
 
-    if (PRETRAINED / "flow_humanact12").exists():
-        return load_checkpoint("flow_humanact12")[0]
-    phases = load_recipe(Path(__file__).resolve().parent.parent / "configs" / "flow_humanact12.yaml")
+    if (PRETRAINED / DEFAULT_GENERATOR).exists():
+        return load_checkpoint(DEFAULT_GENERATOR)[0]
+    phases = load_recipe(Path(__file__).resolve().parent.parent / "configs" / f"{DEFAULT_GENERATOR}.yaml")
     model_cfg = phases[-1].config.model
     assert isinstance(model_cfg, FlowConfig)
     return MotionFlow(model_cfg, 24, CLASSES, get_skeleton("smpl24"), T).eval()
@@ -96,7 +98,7 @@ def main() -> None:
             out[f"sample_batch1024_{name}_gflop"] = round(f / 1e9, 2)
             out[f"sample_batch1024_{name}_max_motions_per_s_at_peak"] = round(1024 / (f / (peak * 1e9)))
     flow = _flow_model()
-    with torch.inference_mode():  # MotionFlow (issue #32): FLOPs per 60-frame motion at its default steps
+    with torch.inference_mode():  # MotionFlow (issue #32): FLOPs per 60-frame motion at the default's own settings
         action = torch.arange(1024) % CLASSES
         f = flops(lambda: flow.sample(action, T, seed=0))
     out["sample_batch1024_flow_gflop"] = round(f / 1e9, 2)

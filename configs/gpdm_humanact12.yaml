@@ -14,6 +14,7 @@ model:
   iterations: 10
   lbfgs_steps: 25
   balanced: true  # the dynamics term weighted by D/d: the plain MAP switched the RBF dynamics off (docs/experiments.md)
+  noise_scale: 0.5  # sampling default, chosen by GPDM item 9's rule under the seed-1 and seed-2 evaluators (docs/experiments.md)
 train:
   threads: 2
   out_dir: runs/gpdm_humanact12

@@ -20,6 +20,7 @@ SHIPPED = (
     "gpdm_cmu",
     "flow_humanact12",
     "flow_cmu",
+    "flow_humanact12_1step",
 )
 CASES = {  # name -> (labels, length, seed, options, initial-pose frames)
     "plain": ([0, 3, 5, 7], 24, 0, {}, 0),

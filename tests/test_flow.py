@@ -186,3 +186,74 @@ def test_export_half_halves_parameters_and_keeps_buffers(tmp_path):
     assert next(half.parameters()).dtype == torch.float32
     a = torch.tensor([0, 1])
     assert torch.allclose(half.sample(a, 12, seed=0), m.sample(a, 12, seed=0), atol=1e-2)
+
+
+def test_distillation_trains_one_unguided_step_towards_the_teachers_guided_steps(tmp_path):
+    """A student (`teacher` set) is trained on the frozen teacher's guided sample from the same
+    noise: its loss falls over a few steps, the teacher is not in the student's weights, and a
+    teacher that normalises otherwise is refused."""
+    from motiongen.checkpoint import save_checkpoint
+    from motiongen.training.config import TrainConfig
+    from motiongen.training.steps import SupervisedStep
+
+    teacher = _live(_model(shortcut=True))
+    teacher(_batch())  # statistics
+    meta = {"run": {"model": vars(teacher.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
+            "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
+    save_checkpoint(tmp_path / "teacher", teacher, meta)
+    student = _model(shortcut=True, teacher=str(tmp_path / "teacher"), teacher_steps=2, teacher_guidance=2.0)
+    other = _batch()
+    with pytest.raises(MotionGenError, match="init_from"):
+        student({**other, "motion": 2 * other["motion"]})  # its own statistics, not the teacher's
+    student.load_state_dict(teacher.state_dict())
+    terms = student.train()(_batch())
+    assert set(terms) == {"distill_recon", "distill_velocity"}
+    assert not any(k.startswith("_teacher") for k in student.state_dict())
+    step = SupervisedStep(student, student, TrainConfig(lr=3e-3, steps=60))
+    batch = _batch()
+    first = np.mean([step.run(batch)["loss"] for _ in range(3)])
+    for _ in range(57):
+        logs = step.run(batch)
+    assert logs["loss"] < 0.7 * first
+
+
+def test_overlapping_tokens_as_matrix_products_are_the_convolutions():
+    """The sampler's matrix-product form of the overlapping embedding and output equals the
+    strided convolutions whose weights it holds, values and gradients."""
+    from motiongen.models.flow import overlap_add, overlap_embed
+
+    torch.manual_seed(0)
+    P, C, W, D, N = 4, 9, 16, 6, 5
+    conv, deconv = torch.nn.Conv1d(C, W, 2 * P, stride=P), torch.nn.ConvTranspose1d(W, D, 2 * P, stride=P)
+    x, h = torch.randn(2, (N + 1) * P, C, requires_grad=True), torch.randn(2, N, W, requires_grad=True)
+    pairs = [(conv(x.transpose(1, 2)).transpose(1, 2), overlap_embed(x, conv, P)),
+             (deconv(h.transpose(1, 2)).transpose(1, 2), overlap_add(h, deconv, P))]  # fmt: skip
+    for want, got in pairs:
+        assert got.shape == want.shape and torch.allclose(got, want, atol=1e-5)
+        g = torch.randn_like(want)
+        a = torch.autograd.grad(want, (x, h, conv.weight, deconv.weight), g, allow_unused=True)
+        b = torch.autograd.grad(got, (x, h, conv.weight, deconv.weight), g, allow_unused=True)
+        assert all((u is None) == (v is None) and (u is None or torch.allclose(u, v, atol=1e-5)) for u, v in zip(a, b))
+
+
+def test_ease_onto_continues_position_and_velocity_and_fades_out():
+    """New frames shifted off a straight known path are moved back onto it: the first new frame
+    is the last known one plus its velocity, the step after keeps that velocity to first order,
+    and from `frames` on the new frames are untouched; a long motion with `blend` differs from
+    one without only in the frames after each window's start."""
+    from motiongen.models.flow import ease_onto
+
+    t = torch.arange(20.0)[None, :, None, None] * torch.tensor([1.0, 0.5, 0.0])  # (1, 20, 1, 3): constant velocity
+    known, truth = t[:, :8], t[:, 8:]
+    new = truth + torch.tensor([0.3, -0.2, 0.1])  # a step at the seam
+    eased = ease_onto(known, new, 6)
+    assert torch.allclose(eased[:, 0], truth[:, 0], atol=1e-6)
+    assert torch.allclose(eased[:, 6:], new[:, 6:])
+    assert torch.allclose(eased[:, 1] - eased[:, 0], truth[:, 1] - truth[:, 0], atol=0.1)
+    m = _live(_model())
+    a = torch.tensor([0, 1])
+    plain, blended = m.sample(a, 30, seed=0, blend=0), m.sample(a, 30, seed=0, blend=3)
+    changed = (plain - blended).abs().amax(dim=(0, 2, 3)) > 1e-6
+    assert changed.any() and not changed[:16].any()  # the first window (16 frames) knows nothing
+    with pytest.raises(MotionGenError, match="blend"):
+        m.sample(a, 30, seed=0, blend=-1)

@@ -284,3 +284,32 @@ def test_critic_refresh_fine_tunes_the_critic_on_generated_frames(tmp_path, monk
     assert any(k.startswith("critic_net.") for k in a.state_dict())
     assert len((tmp_path / "a" / "critic_refresh.jsonl").read_text().splitlines()) == 1  # before step 2 of 4
     assert_interrupted_resume_is_exact(a, resolve_config(tiny, over + [f"train.out_dir={tmp_path}/b"], None), ds)
+
+
+def test_posenet_augmentation_moves_the_pose_with_the_frame():
+    """`augment`'s mirror and shift carry the pose along: the value drawn at each joint of a frame
+    is at the same joint of the moved frame, left and right swapped where it was mirrored; then
+    the colours change, within [-1, 1]."""
+    from motiongen.models.posenet import PoseNet, PoseNetConfig
+    from motiongen.skeleton import builtin_skeleton
+
+    sk = builtin_skeleton("mediapipe15")
+    net = PoseNet(PoseNetConfig(filters=4, depth=2, augment=True), 15, 3, sk.mirror_permutation)
+    torch.manual_seed(0)
+    B = 16
+    pose = torch.stack([torch.randperm(48)[:15] + 8, torch.randperm(48)[:15] + 8], -1).repeat(B, 1, 1).float()
+    image = -torch.ones(B, 3, 64, 64)
+    for j in range(15):  # each joint its own value, at the pixel whose centre it is
+        image[:, 0, pose[0, j, 1].long(), pose[0, j, 0].long()] = j / 15
+    moved_image, moved = net.move(image, pose + 0.5)
+    px = (moved - 0.5).round().long()
+    mirrored = 0
+    for b in range(B):
+        seen = torch.stack([moved_image[b, 0, px[b, j, 1], px[b, j, 0]] for j in range(15)])
+        if torch.allclose(seen, torch.arange(15) / 15):
+            continue
+        assert torch.allclose(seen, torch.tensor(sk.mirror_permutation, dtype=torch.float) / 15)
+        mirrored += 1
+    assert 0 < mirrored < B
+    aug, _ = net.augment(image, pose)
+    assert aug.shape == image.shape and aug.min() >= -1 and aug.max() <= 1 and not torch.equal(aug, image)

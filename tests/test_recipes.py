@@ -52,12 +52,17 @@ SHIPPED = {
     "posenet_weizmann_all": "posenet_weizmann_all",
     "videoaction_weizmann": "videoaction_weizmann",
     "flow_cmu": "flow_cmu",
+    "flow_humanact12_1step": "flow_humanact12_1step",
 }
 
 
 @pytest.mark.parametrize("shipped, recipe", sorted(SHIPPED.items()))
 def test_recipe_resolves_to_the_configs_the_shipped_weights_record(recipe, shipped):
     phases, runs = load_recipe(CONFIGS / f"{recipe}.yaml"), _recorded_runs(shipped)
+    start = phases[0].config.train.init_from
+    if start and (PRETRAINED / start).is_dir():  # it starts from another shipped model, whose runs come first
+        assert runs[: -len(phases)] == _recorded_runs(start)
+        runs = runs[-len(phases) :]
     assert len(phases) == len(runs)
     for i, (phase, (steps, run)) in enumerate(zip(phases, runs)):
         got = json.loads(json.dumps(phase.config.to_dict()))

@@ -3,7 +3,7 @@
 __version__ = "0.1.0"
 
 # the shipped generator `motiongen sample`, `interpolate`, `demo` and `make demo` use when none is named
-DEFAULT_GENERATOR = "flow_humanact12"
+DEFAULT_GENERATOR = "flow_humanact12_1step"
 
 from motiongen.errors import MotionGenError  # noqa: E402
 

@@ -28,7 +28,9 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   1..`max_prefix` frames. Sampling uses it for `initial_pose` and for long motion.
 - **Any length.** Up to the window, one call; beyond it, window after window, each knowing the
   last `context` frames of the motion so far (root-offset to their first frame, as a training
-  window is), so frame 1,200 is made the way frame 60 is.
+  window is), so frame 1,200 is made the way frame 60 is. With `blend` N, each window's new
+  frames are eased onto the known ones over N frames (`ease_onto`): the network alone leaves a
+  step at the first new frame.
 - **Few steps that work (`shortcut: true`).** Plain flow matching needs many steps: at 2 Euler
   steps its sample is near the class's mean motion. A shortcut model (Frans et al., ICLR 2025)
   is also told its step size d = 1/2^k and trained so that one step of size d lands where two
@@ -36,6 +38,11 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   `shortcut_share` of each batch); the finest step (k = `shortcut_levels`) is trained by plain
   flow matching. Sampling with `steps` S uses step size 1/S: 1 or 2 steps are one network's
   calls, no teacher, no distillation phase.
+- **One guidance-free step, distilled (`teacher`).** A student started from a trained model's
+  weights (`train.init_from`) learns to land in ONE step, without guidance, where the frozen
+  teacher's `teacher_steps` guided steps land from the same noise and the same known frames
+  (guidance distillation, Meng et al., CVPR 2023; in one step, as MotionLCM's consistency
+  distillation of MLD). A sample is then one network pass instead of 2 * `steps`.
 - **Classifier-free guidance** (Ho & Salimans 2022; MDM): the action is dropped from a share
   `cond_drop` of training windows; `guidance` w > 1 samples x^_u + w (x^_c - x^_u) (twice the work).
 - **Where clips end** (`ends`): "full" moves for every frame asked for; "data" draws each motion's
@@ -79,10 +86,15 @@ class FlowConfig:
     shortcut: bool = False  # train step sizes 1/2^k too (shortcut models), so 1-2 steps sample well
     shortcut_share: float = 0.25  # share of each batch given self-consistency targets
     shortcut_levels: int = 7  # the finest step is 1/2^levels: plain flow matching
+    # distillation: train one guidance-free step to land where this flow checkpoint's guided steps do
+    teacher: str | None = None  # a flow checkpoint (shipped name or folder); start the student from it (init_from)
+    teacher_steps: int = 4
+    teacher_guidance: float = 2.0
     # sampling defaults (sample, evaluate, the API); training ignores them
     steps: int = 4
     guidance: float = 1.0
     context: int = 20  # frames of the motion so far that each later window knows
+    blend: int = 0  # frames over which a window's first new frame is eased onto the known ones (0: off)
     ends: Literal["full", "data"] = "full"
 
 
@@ -94,6 +106,11 @@ def _check_steps(v: int, name: str) -> None:
 def _check_guidance(v: float, name: str) -> None:
     if not (math.isfinite(v) and 0 <= v <= 20):
         raise MotionGenError(f"{name} must be a number in 0..20, not {v}")
+
+
+def _check_blend(v: int, name: str) -> None:
+    if not 0 <= v <= 1000:
+        raise MotionGenError(f"{name} must be in 0..1000, not {v}")
 
 
 def _check_ends(v: str, name: str) -> None:
@@ -137,6 +154,48 @@ def timestep_features(t: torch.Tensor, dim: int) -> torch.Tensor:
     return torch.cat([a.cos(), a.sin()], -1)
 
 
+def overlap_embed(x: torch.Tensor, conv: nn.Conv1d, P: int) -> torch.Tensor:
+    """`conv` (kernel 2P, stride P) over frames x (B, (N + 1) P, C) -> (B, N, W) as ONE matrix
+    product over P-frame blocks: each block is multiplied by both halves of the kernel, and token
+    i is its block's first half plus the next block's second (a CPU's 1-D convolution is about
+    twice as slow at these shapes: `bench/flow_speed.py`)."""
+    B, L, C = x.shape
+    W = len(conv.weight)
+    halves = conv.weight.permute(0, 2, 1).reshape(W, 2, P * C).transpose(0, 1).reshape(2 * W, P * C)
+    z = F.linear(x.reshape(B, L // P, P * C), halves)  # (B, N + 1, 2W)
+    return z[:, :-1, :W] + z[:, 1:, W:] + conv.bias
+
+
+def overlap_add(h: torch.Tensor, deconv: nn.ConvTranspose1d, P: int) -> torch.Tensor:
+    """`deconv` (kernel 2P, stride P) of tokens h (B, N, W) -> frames (B, (N + 1) P, D): each token
+    writes 2P frames by one matrix product, and the halves that meet are summed."""
+    B, N, W = h.shape
+    D = deconv.weight.shape[1]
+    z = (h @ deconv.weight.permute(0, 2, 1).reshape(W, 2 * P * D)).view(B, N, 2, P * D)
+    y = h.new_empty(B, N + 1, P * D)
+    y[:, :N] = z[:, :, 0]
+    y[:, N:] = 0
+    y[:, 1:] += z[:, :, 1]
+    return y.view(B, (N + 1) * P, D) + deconv.bias
+
+
+def ease_onto(known: torch.Tensor, new: torch.Tensor, frames: int) -> torch.Tensor:
+    """New frames (B, T, J, 3) moved so that they continue the known ones (B, n, J, 3): an offset
+    that starts at what puts the first new frame at the last known one plus its velocity, with
+    the slope that keeps that velocity for a frame, and fades out over `frames` frames (a cubic
+    Hermite curve, zero value and slope at its end), so position and velocity both continue
+    (the idea of inertialization, Bollo 2016). The network alone leaves a step of about 6 cm per
+    joint at the first new frame (`docs/experiments.md`, MotionFlow item 10)."""
+    if new.shape[1] < 2 or known.shape[1] < 1:
+        return new
+    last, step = known[:, -1], new[:, 1] - new[:, 0]
+    velocity = last - known[:, -2] if known.shape[1] > 1 else step
+    offset, slope = last + velocity - new[:, 0], velocity - step
+    u = torch.arange(new.shape[1], device=new.device, dtype=new.dtype).clamp(max=frames) / frames
+    h0, h1 = (2 * u - 3) * u * u + 1, ((u - 2) * u + 1) * u * frames  # value and slope bases
+    return new + offset[:, None] * h0[None, :, None, None] + slope[:, None] * h1[None, :, None, None]
+
+
 @register_model("flow")
 class MotionFlow(MotionGenerator):
     config_class = FlowConfig
@@ -147,6 +206,9 @@ class MotionFlow(MotionGenerator):
         SampleOption("guidance", float, "flow: classifier-free guidance scale, 1 = none", _check_guidance),
         SampleOption(
             "context", int, "flow: frames each later window of a long motion knows", lambda v, n: _check_steps(v, n)
+        ),  # fmt: skip
+        SampleOption(
+            "blend", int, "flow: frames over which new frames are eased onto known ones (0: off)", _check_blend
         ),  # fmt: skip
         SampleOption(
             "ends",
@@ -211,7 +273,7 @@ class MotionFlow(MotionGenerator):
             inp = inp * (torch.arange(T, device=xt.device)[None] < frames[:, None])[..., None].to(inp.dtype)
         if self.config.overlap:  # half a patch of zeros at each end, so N windows of 2P frames at stride P
             inp = F.pad(inp, (0, 0, P // 2, N * P - T + P - P // 2))
-            h = self.embed(inp.transpose(1, 2)).transpose(1, 2) + self.pos[:N]
+            h = overlap_embed(inp, self.embed, P) + self.pos[:N]
         else:
             if N * P != T:
                 inp = F.pad(inp, (0, 0, 0, N * P - T))
@@ -230,7 +292,7 @@ class MotionFlow(MotionGenerator):
         shift, scale = self.out_ada(c)[:, None].chunk(2, -1)
         h = torch.addcmul(shift, self.out_norm(h), 1 + scale)
         if self.config.overlap:  # (N + 1) P frames, the half patch at each end cut off
-            y = self.out_conv(h.transpose(1, 2)).transpose(1, 2)[:, P // 2 : P // 2 + T]
+            y = overlap_add(h, self.out_conv, P)[:, P // 2 : P // 2 + T]
         else:
             y = self.out(h).reshape(B, N * P, D)[:, :T]
         return torch.where(known_mask[..., None], known, y)
@@ -264,6 +326,7 @@ class MotionFlow(MotionGenerator):
         with torch.no_grad():
             self.length_counts.index_put_((action, frames - 1), torch.ones(B, device=motion.device), accumulate=True)
         x = self.normalize(motion)
+        # drawn first, distillation or not, so the recipes' random streams stay as they were trained
         t = torch.rand(B, device=x.device)
         xt = t[:, None, None] * x + (1 - t[:, None, None]) * torch.randn_like(x)
         k = (
@@ -273,6 +336,8 @@ class MotionFlow(MotionGenerator):
         )
         k = torch.where(torch.rand(B, device=x.device) < cfg.prefix_prob, torch.minimum(k, frames - 1), 0)
         known_mask = torch.arange(T, device=x.device)[None] < k[:, None]
+        if cfg.teacher:
+            return self._distill_loss(x, action, known_mask, frames, own)
         drop = torch.rand(B, device=x.device) < cfg.cond_drop
         cond = self.action(torch.where(drop, self.num_classes, action))
         pred = self.denoise(xt, t, cond, x, known_mask, frames)
@@ -280,18 +345,51 @@ class MotionFlow(MotionGenerator):
         n_sc = int(round(cfg.shortcut_share * B)) if cfg.shortcut else 0
         fm = torch.arange(B, device=x.device) >= n_sc  # plain flow matching; the first n_sc: shortcut targets
         wf = w * fm[:, None]
-        terms = {"recon": ((pred - x) ** 2).mean(-1).mul(wf).sum() / wf.sum().clamp(min=1)}
-        if cfg.velocity_weight:
-            wv = wf[:, 1:] * own[:, :-1]
-            err = ((pred.diff(dim=1) - x.diff(dim=1)) ** 2).mean(-1)
-            terms["velocity"] = cfg.velocity_weight * err.mul(wv).sum() / wv.sum().clamp(min=1)
-        if cfg.accel_weight:
-            wa = wf[:, 2:] * own[:, :-2]
-            err = ((pred.diff(n=2, dim=1) - x.diff(n=2, dim=1)) ** 2).mean(-1)
-            terms["accel"] = cfg.accel_weight * err.mul(wa).sum() / wa.sum().clamp(min=1)
+        terms = self._motion_loss(pred, x, wf, own)
         if n_sc:
             terms["shortcut"] = self._shortcut_loss(x[:n_sc], cond[:n_sc], known_mask[:n_sc], frames[:n_sc], w[:n_sc])
         return terms
+
+    def _motion_loss(self, pred, target, w, own, prefix=""):
+        """Position, velocity and acceleration errors where w (B, T) is set (a difference needs both frames own)."""
+        cfg = self.config
+        terms = {prefix + "recon": ((pred - target) ** 2).mean(-1).mul(w).sum() / w.sum().clamp(min=1)}
+        for n, weight, name in ((1, cfg.velocity_weight, "velocity"), (2, cfg.accel_weight, "accel")):
+            if weight:
+                wn = w[:, n:] * own[:, :-n]
+                err = ((pred.diff(n=n, dim=1) - target.diff(n=n, dim=1)) ** 2).mean(-1)
+                terms[prefix + name] = weight * err.mul(wn).sum() / wn.sum().clamp(min=1)
+        return terms
+
+    def _distill_loss(self, x, action, known_mask, frames, own):
+        """One step (the coarsest level, no guidance) from noise eps against the teacher's guided
+        `teacher_steps` from the same eps and known frames (x where known_mask)."""
+        cfg, teacher = self.config, self.teacher()
+        B = len(x)
+        eps = torch.randn_like(x)
+        with torch.no_grad():
+            uncond = None if cfg.teacher_guidance == 1 else teacher.action.weight[-1].expand(B, -1)
+            target = teacher._flow(eps, teacher.action(action), uncond, x, known_mask, frames,
+                                   cfg.teacher_steps, cfg.teacher_guidance)  # fmt: skip
+        level = torch.zeros(B, dtype=torch.long, device=x.device) if cfg.shortcut else None
+        pred = self.denoise(eps, torch.zeros(B, device=x.device), self.action(action), x, known_mask, frames, level)
+        return self._motion_loss(pred, target, (own & ~known_mask).to(x.dtype), own, "distill_")
+
+    def teacher(self) -> MotionFlow:
+        """The frozen flow model a student is distilled from: loaded once, not part of these weights."""
+        if self.__dict__.get("_teacher") is None:
+            from motiongen.models.registry import load_checkpoint
+
+            net, _ = load_checkpoint(self.config.teacher)
+            shape = (self.num_joints, self.num_classes)
+            if not isinstance(net, MotionFlow) or (net.num_joints, net.num_classes) != shape:
+                raise MotionGenError(f"flow: model.teacher {self.config.teacher} is not a flow model of this "
+                                     f"data's {self.num_joints} joints and {self.num_classes} actions")  # fmt: skip
+            if not (torch.equal(net.mean, self.mean) and torch.equal(net.std, self.std)):
+                raise MotionGenError(f"flow: model.teacher {self.config.teacher} normalises motion otherwise than "
+                                     "this model: start the student from it (train.init_from)")  # fmt: skip
+            self.__dict__["_teacher"] = net.to(self.mean.device).eval().requires_grad_(False)
+        return self.__dict__["_teacher"]
 
     def _shortcut_loss(self, x, cond, known_mask, frames, w):
         """One step of size d = 1/2^k from x_t should land where two of the model's own d/2 steps do."""
@@ -349,7 +447,8 @@ class MotionFlow(MotionGenerator):
         seen = counts.sum(1) > 0  # an action without training clips moves to the last frame
         return torch.where(seen, drawn.clamp(max=length), length)
 
-    def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, context, ends):
+    def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, context, ends,
+                blend):  # fmt: skip
         B, D, L = len(action), self.pose_dim, length
         dev = self.mean.device
         noise = noise or self.make_noise(B, L, generator)
@@ -376,7 +475,8 @@ class MotionFlow(MotionGenerator):
                 known[:, :c] = self.normalize(out[:, n - c : n] - origin)
             known_mask = (torch.arange(w, device=dev) < c)[None].expand(B, -1)
             x = self._flow(eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames, steps, guidance)
-            out[:, n : n + w - c] = self.denormalize(x[:, c:]) + origin
+            new = self.denormalize(x[:, c:]) + origin
+            out[:, n : n + w - c] = ease_onto(out[:, :n], new, blend) if c and blend else new
             n += w - c
             first = False
         if frames is not None:  # hold each motion's last own frame, as the protocol pads a short clip

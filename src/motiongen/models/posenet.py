@@ -10,6 +10,12 @@ the GAN's losses (`posegan`'s `critic`).
     C       global average pool -> linear over the training persons
     loss    L1 of F's pose in pixels (frames with a detected pose) + cross-entropy of C
 
+With `augment` (beyond the paper), each training frame is changed at random first: mirrored
+(its pose's left and right swapped), shifted up to `augment_shift` pixels, its colours scaled and
+offset per channel, noised and sometimes blurred, so that F reads a body rather than the exact
+pixels of six people's frames (measured in `docs/video.md`: a critic the generator can satisfy
+with patterns that are not a body makes the pose term hurt).
+
 Images (B, 3, H, W) in [-1, 1]; poses in pixels of the frame, as `posegan`'s.
 """
 
@@ -24,6 +30,7 @@ from torch import nn
 from motiongen.errors import MotionGenError
 from motiongen.models.layers import check_frame_size, conv_trunk
 from motiongen.models.registry import register_model
+from motiongen.skeleton import Skeleton
 
 
 @dataclass
@@ -33,6 +40,8 @@ class PoseNetConfig:
     filters: int = 32
     depth: int = 3  # stride-2 stages: 64 -> 8 at depth 3
     identity_weight: float = 1.0
+    augment: bool = False  # random mirror, shift, colour, noise and blur of training frames
+    augment_shift: int = 4  # pixels, at most, each way
 
 
 @register_model("posenet")
@@ -44,13 +53,15 @@ class PoseNet(nn.Module):
     @classmethod
     def from_config(cls, cfg: PoseNetConfig, facts: dict) -> PoseNet:
         check_frame_size("posenet", cfg.image_size, facts)
-        return cls(cfg, facts["num_joints"], len(facts.get("persons", [])))
+        mirror = Skeleton.from_dict(facts["skeleton"]).mirror_permutation if "skeleton" in facts else None
+        return cls(cfg, facts["num_joints"], len(facts.get("persons", [])), mirror)
 
-    def __init__(self, cfg: PoseNetConfig, num_joints: int, num_persons: int):
+    def __init__(self, cfg: PoseNetConfig, num_joints: int, num_persons: int, mirror: list[int] | None = None):
         super().__init__()
         if cfg.depth < 1 or cfg.image_size % 2**cfg.depth:
             raise MotionGenError(f"posenet: image size {cfg.image_size} must divide by 2^depth ({2**cfg.depth})")
         self.config, self.num_joints, self.num_persons = cfg, num_joints, num_persons
+        self.mirror = mirror  # joint j of a mirrored frame is joint mirror[j] of the frame
         self.trunk, cin = conv_trunk(cfg.filters, cfg.depth, refine=True)
         self.heatmaps = nn.Conv2d(cin, num_joints, 1)
         self.identity = nn.Linear(cin, max(num_persons, 1))
@@ -73,11 +84,44 @@ class PoseNet(nn.Module):
     def forward(self, batch: dict) -> dict:
         """Loss terms on real frames: batch["target"] (B, 3, H, W), its MediaPipe pose batch["pose"]
         (B, J, 2) and person index batch["person"] (B,)."""
-        pose, logits = self.forward_all(batch["target"])
-        terms = {"pose_l1": (pose - batch["pose"]).abs().mean()}
+        image, target = batch["target"], batch["pose"]
+        if self.config.augment and self.training:
+            image, target = self.augment(image, target)
+        pose, logits = self.forward_all(image)
+        terms = {"pose_l1": (pose - target).abs().mean()}
         if self.num_persons and self.config.identity_weight:
             ce = F.cross_entropy(logits, batch["person"])
             terms["identity"] = self.config.identity_weight * ce
             terms["_identity_acc"] = (logits.argmax(-1) == batch["person"]).float().mean()
-        terms["_pose_px"] = (pose - batch["pose"]).norm(dim=-1).mean().detach()
+        terms["_pose_px"] = (pose - target).norm(dim=-1).mean().detach()
         return terms
+
+    def augment(self, image: torch.Tensor, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Frames (B, 3, H, W) and their poses (B, J, 2), each changed at random: mirrored and
+        shifted (`move`), then colour-scaled and offset, noised and sometimes blurred."""
+        image, pose = self.move(image, pose)
+        B, dev = len(image), image.device
+        gain = torch.empty(B, 3, 1, 1, device=dev).uniform_(0.8, 1.2)
+        offset = torch.empty(B, 3, 1, 1, device=dev).uniform_(-0.1, 0.1)
+        image = image * gain + offset + 0.03 * torch.randn_like(image)
+        blur = torch.rand(B, device=dev) < 0.3
+        image = torch.where(blur[:, None, None, None], F.avg_pool2d(image, 3, 1, 1, count_include_pad=False), image)
+        return image.clamp(-1, 1), pose
+
+    def move(self, image: torch.Tensor, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Each frame mirrored at random (when the skeleton's left/right pairs are known: the pose's
+        joints swapped) and shifted by up to `augment_shift` pixels (edges repeated), pose with it."""
+        B, _, H, W = image.shape
+        dev = image.device
+        if self.mirror is not None:
+            flip = torch.rand(B, device=dev) < 0.5
+            flipped = pose[:, self.mirror] * torch.tensor([-1.0, 1.0], device=dev) + torch.tensor([W, 0.0], device=dev)
+            image = torch.where(flip[:, None, None, None], image.flip(-1), image)
+            pose = torch.where(flip[:, None, None], flipped, pose)
+        s = self.config.augment_shift
+        if s > 0:
+            padded = F.pad(image, (s, s, s, s), mode="replicate")
+            dx, dy = torch.randint(-s, s + 1, (2, B)).tolist()
+            image = torch.stack([padded[i, :, s - dy[i] : s - dy[i] + H, s - dx[i] : s - dx[i] + W] for i in range(B)])
+            pose = pose + torch.tensor([dx, dy], dtype=pose.dtype, device=dev).T[:, None]
+        return image, pose

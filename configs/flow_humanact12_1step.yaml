@@ -1,0 +1,20 @@
+# MotionFlow on HumanAct12 in ONE guidance-free step (`--checkpoint flow_humanact12_1step`): the
+# shipped `flow_humanact12` (4 steps, guidance 2: eight network passes per sample) distilled into
+# a student started from its weights, which learns to land in one pass where the teacher's guided
+# steps land from the same noise (docs/experiments.md, MotionFlow item 9). One command, after
+# the teacher exists (shipped, or trained by configs/flow_humanact12.yaml):
+#   motiongen train --config configs/flow_humanact12_1step.yaml
+base: flow_humanact12.yaml
+model:
+  teacher: flow_humanact12
+  teacher_steps: 4
+  teacher_guidance: 2.0
+  steps: 1  # sampling defaults: the one step it was distilled for, no guidance
+  guidance: 1.0
+train:
+  init_from: flow_humanact12
+  steps: 3000
+  lr: 2.0e-4
+  warmup_steps: 100
+  eval_every: 1000
+  out_dir: runs/flow_humanact12_1step
