@@ -37,7 +37,7 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   steps of d/2 of its own would (a target computed without gradients, for a share
   `shortcut_share` of each batch); the finest step (k = `shortcut_levels`) is trained by plain
   flow matching. Sampling with `steps` S uses step size 1/S: 1 or 2 steps are one network's
-  calls, no teacher, no distillation phase.
+  calls, with no teacher needed.
 - **One guidance-free step, distilled (`teacher`).** A student started from a trained model's
   weights (`train.init_from`) learns to land in ONE step, without guidance, where the frozen
   teacher's `teacher_steps` guided steps land from the same noise and the same known frames
@@ -157,8 +157,8 @@ def timestep_features(t: torch.Tensor, dim: int) -> torch.Tensor:
 def overlap_embed(x: torch.Tensor, conv: nn.Conv1d, P: int) -> torch.Tensor:
     """`conv` (kernel 2P, stride P) over frames x (B, (N + 1) P, C) -> (B, N, W) as ONE matrix
     product over P-frame blocks: each block is multiplied by both halves of the kernel, and token
-    i is its block's first half plus the next block's second (a CPU's 1-D convolution is about
-    twice as slow at these shapes: `bench/flow_speed.py`)."""
+    i is its block's first half plus the next block's second (a CPU's 1-D convolution took about
+    2.5x as long at these shapes: `docs/experiments.md`, MotionFlow item 9)."""
     B, L, C = x.shape
     W = len(conv.weight)
     halves = conv.weight.permute(0, 2, 1).reshape(W, 2, P * C).transpose(0, 1).reshape(2 * W, P * C)
