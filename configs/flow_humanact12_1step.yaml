@@ -1,8 +1,10 @@
-# MotionFlow on HumanAct12 in ONE guidance-free step (`--checkpoint flow_humanact12_1step`): the
-# shipped `flow_humanact12` (4 steps, guidance 2: eight network passes per sample) distilled into
-# a student started from its weights, which learns to land in one pass where the teacher's guided
-# steps land from the same noise (docs/experiments.md, MotionFlow item 9). One command, after
-# the teacher exists (shipped, or trained by configs/flow_humanact12.yaml):
+# MotionFlow on HumanAct12 in ONE guidance-free step (`--checkpoint flow_humanact12_1step`, the
+# default generator): the shipped `flow_humanact12` (4 steps, guidance 2: eight network passes per
+# sample) distilled into a student started from its weights, which learns to land in one pass
+# where the teacher's guided steps land from the same noise (docs/experiments.md, MotionFlow
+# item 9); then the same distillation with half the known-prefix windows knowing the student's
+# own last frames instead of the data's, as a long motion's later windows do (item 11). One
+# command, after the teacher exists (shipped, or trained by configs/flow_humanact12.yaml):
 #   motiongen train --config configs/flow_humanact12_1step.yaml
 base: flow_humanact12.yaml
 model:
@@ -18,3 +20,8 @@ train:
   warmup_steps: 100
   eval_every: 1000
   out_dir: runs/flow_humanact12_1step
+phases:
+  - name: distill  # 38.9 min here (1 process x 2 threads)
+  - name: tails  # 17.7 min; the shipped weights (item 11: it started from phase 1's shipped float16 file)
+    model: {own_tails: 0.5}
+    train: {steps: 1500, lr: 1.0e-4, eval_every: 0}

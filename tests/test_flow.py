@@ -257,3 +257,17 @@ def test_ease_onto_continues_position_and_velocity_and_fades_out():
     assert changed.any() and not changed[:16].any()  # the first window (16 frames) knows nothing
     with pytest.raises(MotionGenError, match="blend"):
         m.sample(a, 30, seed=0, blend=-1)
+
+
+def test_own_tails_replace_only_known_frames_with_the_models_own_root_offset_tail():
+    """`own_tails` 1: every window that knows a prefix knows the model's own last frames instead,
+    root-offset to the first of them; frames it does not know are the data's."""
+    m = _live(_model(own_tails=1.0))
+    m.train()
+    m(_batch())  # statistics
+    x = m.normalize(_batch()["motion"])
+    known = torch.arange(16)[None] < torch.tensor([5, 0, 3, 8])[:, None]
+    got = m._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
+    assert torch.equal(got[~known], x[~known]) and not torch.allclose(got[known], x[known])
+    first = m.denormalize(got)[:, 0, m.root]
+    assert torch.allclose(first[[0, 2, 3]], torch.zeros(3, 3), atol=1e-5)

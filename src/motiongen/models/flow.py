@@ -42,7 +42,9 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   weights (`train.init_from`) learns to land in ONE step, without guidance, where the frozen
   teacher's `teacher_steps` guided steps land from the same noise and the same known frames
   (guidance distillation, Meng et al., CVPR 2023; in one step, as MotionLCM's consistency
-  distillation of MLD). A sample is then one network pass instead of 2 * `steps`.
+  distillation of MLD). A sample is then one network pass instead of 2 * `steps`. With
+  `own_tails`, some windows' known frames are the student's own output, as a long motion's
+  later windows are.
 - **Classifier-free guidance** (Ho & Salimans 2022; MDM): the action is dropped from a share
   `cond_drop` of training windows; `guidance` w > 1 samples x^_u + w (x^_c - x^_u) (twice the work).
 - **Where clips end** (`ends`): "full" moves for every frame asked for; "data" draws each motion's
@@ -90,6 +92,7 @@ class FlowConfig:
     teacher: str | None = None  # a flow checkpoint (shipped name or folder); start the student from it (init_from)
     teacher_steps: int = 4
     teacher_guidance: float = 2.0
+    own_tails: float = 0.0  # share of the known-prefix windows whose known frames are the student's own output
     # sampling defaults (sample, evaluate, the API); training ignores them
     steps: int = 4
     guidance: float = 1.0
@@ -366,6 +369,8 @@ class MotionFlow(MotionGenerator):
         `teacher_steps` from the same eps and known frames (x where known_mask)."""
         cfg, teacher = self.config, self.teacher()
         B = len(x)
+        if cfg.own_tails:
+            x = self._own_tails(x, action, known_mask)
         eps = torch.randn_like(x)
         with torch.no_grad():
             uncond = None if cfg.teacher_guidance == 1 else teacher.action.weight[-1].expand(B, -1)
@@ -374,6 +379,25 @@ class MotionFlow(MotionGenerator):
         level = torch.zeros(B, dtype=torch.long, device=x.device) if cfg.shortcut else None
         pred = self.denoise(eps, torch.zeros(B, device=x.device), self.action(action), x, known_mask, frames, level)
         return self._motion_loss(pred, target, (own & ~known_mask).to(x.dtype), own, "distill_")
+
+    def _own_tails(self, x, action, known_mask):
+        """x with the known frames of a share `own_tails` of its prefix windows replaced by the
+        last frames of a window the student makes itself for the same action, root-offset to the
+        first of them: what a long motion's later windows know at sampling time."""
+        B, T, _ = x.shape
+        k = known_mask.sum(1)
+        pick = (k > 0) & (torch.rand(B, device=x.device) < self.config.own_tails)
+        if not bool(pick.any()):
+            return x
+        with torch.no_grad():
+            level = torch.zeros(B, dtype=torch.long, device=x.device) if self.config.shortcut else None
+            none = torch.zeros(B, T, dtype=torch.bool, device=x.device)
+            made = self.denormalize(self.denoise(torch.randn_like(x), torch.zeros(B, device=x.device),
+                                                 self.action(action), torch.zeros_like(x), none, None, level))  # fmt: skip
+            at = ((T - k)[:, None] + torch.arange(T, device=x.device)[None]).clamp(max=T - 1)
+            tail = made[torch.arange(B, device=x.device)[:, None], at]
+            tail = self.normalize(tail - tail[:, :1, self.root : self.root + 1])
+        return torch.where((pick[:, None] & known_mask)[..., None], tail, x)
 
     def teacher(self) -> MotionFlow:
         """The frozen flow model a student is distilled from: loaded once, not part of these weights."""
