@@ -376,8 +376,7 @@ class MotionFlow(MotionGenerator):
             uncond = None if cfg.teacher_guidance == 1 else teacher.action.weight[-1].expand(B, -1)
             target = teacher._flow(eps, teacher.action(action), uncond, x, known_mask, frames,
                                    cfg.teacher_steps, cfg.teacher_guidance)  # fmt: skip
-        level = torch.zeros(B, dtype=torch.long, device=x.device) if cfg.shortcut else None
-        pred = self.denoise(eps, torch.zeros(B, device=x.device), self.action(action), x, known_mask, frames, level)
+        pred = self._flow(eps, self.action(action), None, x, known_mask, frames, 1, 1.0)  # the student's one step
         return self._motion_loss(pred, target, (own & ~known_mask).to(x.dtype), own, "distill_")
 
     def _own_tails(self, x, action, known_mask):
@@ -390,10 +389,9 @@ class MotionFlow(MotionGenerator):
         if not bool(pick.any()):
             return x
         with torch.no_grad():
-            level = torch.zeros(B, dtype=torch.long, device=x.device) if self.config.shortcut else None
             none = torch.zeros(B, T, dtype=torch.bool, device=x.device)
-            made = self.denormalize(self.denoise(torch.randn_like(x), torch.zeros(B, device=x.device),
-                                                 self.action(action), torch.zeros_like(x), none, None, level))  # fmt: skip
+            made = self.denormalize(self._flow(torch.randn_like(x), self.action(action), None, torch.zeros_like(x),
+                                               none, None, 1, 1.0))  # fmt: skip
             at = ((T - k)[:, None] + torch.arange(T, device=x.device)[None]).clamp(max=T - 1)
             tail = made[torch.arange(B, device=x.device)[:, None], at]
             tail = self.normalize(tail - tail[:, :1, self.root : self.root + 1])
@@ -402,17 +400,16 @@ class MotionFlow(MotionGenerator):
     def teacher(self) -> MotionFlow:
         """The frozen flow model a student is distilled from: loaded once, not part of these weights."""
         if self.__dict__.get("_teacher") is None:
-            from motiongen.models.registry import load_checkpoint
+            from motiongen.models.registry import load_frozen
 
-            net, _ = load_checkpoint(self.config.teacher)
-            shape = (self.num_joints, self.num_classes)
-            if not isinstance(net, MotionFlow) or (net.num_joints, net.num_classes) != shape:
+            net, _ = load_frozen(self.config.teacher, "MotionFlow", "flow: model.teacher")
+            if (net.num_joints, net.num_classes) != (self.num_joints, self.num_classes):
                 raise MotionGenError(f"flow: model.teacher {self.config.teacher} is not a flow model of this "
                                      f"data's {self.num_joints} joints and {self.num_classes} actions")  # fmt: skip
             if not (torch.equal(net.mean, self.mean) and torch.equal(net.std, self.std)):
                 raise MotionGenError(f"flow: model.teacher {self.config.teacher} normalises motion otherwise than "
                                      "this model: start the student from it (train.init_from)")  # fmt: skip
-            self.__dict__["_teacher"] = net.to(self.mean.device).eval().requires_grad_(False)
+            self.__dict__["_teacher"] = net.to(self.mean.device)
         return self.__dict__["_teacher"]
 
     def _shortcut_loss(self, x, cond, known_mask, frames, w):

@@ -182,16 +182,16 @@ class PoseGAN(nn.Module):
 
     def _setup_gpdm(self) -> None:
         """Eq. 13's GPDM as a submodule (its fit is saved with the GAN), first as the checkpoint fitted on real poses."""
-        from motiongen.models.registry import load_checkpoint
+        from motiongen.models.registry import load_frozen
 
         c = self.config
         if not c.gpdm or c.sequence_frames < 2 or c.rounds < 1:
             raise MotionGenError("posegan: smooth_weight needs model.gpdm (a 2D GPDM checkpoint), "
                                  "sequence_frames >= 2 and rounds >= 1")  # fmt: skip
-        gpdm, meta = load_checkpoint(c.gpdm)
-        if type(gpdm).__name__ != "GPDM" or meta["data"]["skeleton"]["name"] != "mediapipe15":
+        gpdm, meta = load_frozen(c.gpdm, "GPDM", "posegan: model.gpdm")
+        if meta["data"]["skeleton"]["name"] != "mediapipe15":
             raise MotionGenError(f"posegan: model.gpdm {c.gpdm} is not a GPDM over the 2D joints (mediapipe15)")
-        self.gpdm = gpdm.requires_grad_(False)  # its units: pixels times gpdm.scale
+        self.gpdm = gpdm  # its units: pixels times gpdm.scale
 
     @property
     def sequence(self) -> int:
@@ -330,16 +330,12 @@ class PoseGAN(nn.Module):
         return self.__dict__["_critic"]
 
     def _load_critic(self) -> nn.Module:
-        from motiongen.models.registry import load_checkpoint
+        from motiongen.models.registry import load_frozen
 
         if not self.config.critic:
             raise MotionGenError("posegan: pose_weight / identity_weight / critic_refresh need model.critic "
                                  "(a posenet checkpoint)")  # fmt: skip
-        net, _ = load_checkpoint(self.config.critic)
-        if type(net).__name__ != "PoseNet":
-            raise MotionGenError(f"posegan: model.critic {self.config.critic} is a {type(net).__name__}, "
-                                 "not a posenet")  # fmt: skip
-        return net.eval().requires_grad_(False)
+        return load_frozen(self.config.critic, "PoseNet", "posegan: model.critic")[0]
 
     def generator_losses(self, batch: dict, fake: torch.Tensor) -> dict:
         c = self.config

@@ -121,7 +121,10 @@ class PoseNet(nn.Module):
         s = self.config.augment_shift
         if s > 0:
             padded = F.pad(image, (s, s, s, s), mode="replicate")
-            dx, dy = torch.randint(-s, s + 1, (2, B)).tolist()
-            image = torch.stack([padded[i, :, s - dy[i] : s - dy[i] + H, s - dx[i] : s - dx[i] + W] for i in range(B)])
-            pose = pose + torch.tensor([dx, dy], dtype=pose.dtype, device=dev).T[:, None]
+            dx, dy = torch.randint(-s, s + 1, (2, B)).to(dev)
+            rows = (torch.arange(H, device=dev) + s)[None] - dy[:, None]  # (B, H): the padded rows each frame keeps
+            cols = (torch.arange(W, device=dev) + s)[None] - dx[:, None]
+            image = padded[torch.arange(B, device=dev)[:, None, None, None], torch.arange(3, device=dev)[:, None, None],
+                           rows[:, None, :, None], cols[:, None, None, :]]  # fmt: skip
+            pose = pose + torch.stack([dx, dy], -1).to(pose.dtype)[:, None]
         return image, pose

@@ -100,6 +100,15 @@ def load_checkpoint(path: str | Path) -> tuple[torch.nn.Module, dict]:
     return model.eval(), meta
 
 
+def load_frozen(path: str | Path, kind: str, where: str) -> tuple[torch.nn.Module, dict]:
+    """A checkpoint that another model's losses read but never train (a critic, a teacher, a
+    GPDM): loaded in eval mode without gradients, or a one-line error if it is not a `kind`."""
+    model, meta = load_checkpoint(path)
+    if type(model).__name__ != kind:
+        raise MotionGenError(f"{where} {path} is a {type(model).__name__}, not a {kind}")
+    return model.requires_grad_(False), meta
+
+
 def export_half(src: str | Path, dst: str | Path) -> Path:
     """A checkpoint for shipping: its parameters as float16 (half the size), buffers as they were,
     no trainer state. Loading casts them back to the model's float32; the shipped file's numbers
