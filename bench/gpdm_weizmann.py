@@ -74,10 +74,10 @@ def validate(seed: int) -> None:
 
     recipe = Path(__file__).resolve().parents[1] / "configs" / "gpdm_weizmann.yaml"
     train = load_video_dataset(data_root() / "weizmann").split("train").with_poses(progress=False)
-    persons = sorted(set(train.persons))
-    folds, out = [persons[0::2], persons[1::2]], {}
-    for k, val in enumerate(folds):
-        fit = train.persons_subset([p for p in persons if p not in val]).pose_dataset()
+    persons, out = sorted(set(train.persons)), {}
+    for k in range(2):  # the folds of data/video.py's SPLITS
+        val = sorted(set(train.split(f"val-fold{k}").persons))
+        fit = train.split(f"train-fold{k}").pose_dataset()
         with tempfile.TemporaryDirectory() as tmp:
             cfg = resolve_config(str(recipe), [f"train.out_dir={tmp}"], None)
             fit_recipe(cfg, dataset=fit, quiet=True)

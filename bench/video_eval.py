@@ -36,6 +36,7 @@ def main() -> None:
     ap.add_argument("--per-step", default=None, help="also the per-time-step curves to 100 frames, and their plot here")
     ap.add_argument("--gif", default=None)
     ap.add_argument("--name", default="video_weizmann")
+    ap.add_argument("--split", default="test", help="whose clips: test (the held-out persons) or val-fold0/val-fold1")
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -47,14 +48,14 @@ def main() -> None:
         identity_net, imeta = load_checkpoint(args.identity_net)
         identity_net, persons = identity_net.eval(), imeta["data"]["persons"]
     root = data_root() / "weizmann"
-    test = load_dataset(root, "video", split="test")
-    train = load_dataset(root, "video", split="train")
+    test = load_dataset(root, "video", split=args.split)
+    train = load_dataset(root, "video", split=args.split.replace("val-", "train-") if args.split != "test" else "train")
     t = time.perf_counter()
     res = evaluate_video(model, test, train, action_net, identity_net, persons, args.start, args.frames,
                          read_poses=not args.no_poses)  # fmt: skip
     figures = {"checkpoint": str(args.checkpoint), "model": meta["run"]["model"], "step": meta.get("step"),
                "action_net": args.action_net, "identity_net": args.identity_net,
-               "held_out_clips": res["clips"], "reference_frame": args.start, "frames": args.frames,
+               "split": args.split, "held_out_clips": res["clips"], "reference_frame": args.start, "frames": args.frames,
                "table_mean_and_95_interval_over_clips": res["rows"],
                "paired_difference_from_copy": res["paired_against_copy"],
                "eval_seconds": round(time.perf_counter() - t, 1)}  # fmt: skip

@@ -271,3 +271,11 @@ def test_own_tails_replace_only_known_frames_with_the_models_own_root_offset_tai
     assert torch.equal(got[~known], x[~known]) and not torch.allclose(got[known], x[known])
     first = m.denormalize(got)[:, 0, m.root]
     assert torch.allclose(first[[0, 2, 3]], torch.zeros(3, 3), atol=1e-5)
+    deep = _live(_model(own_tails=1.0, own_tails_depth=3))  # the tail of a chain of windows: still only known frames
+    deep.load_state_dict(m.state_dict())
+    torch.manual_seed(1)
+    chained = deep._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
+    assert torch.equal(chained[~known], x[~known])
+    assert torch.allclose(deep.denormalize(chained)[[0, 2, 3], 0, m.root], torch.zeros(3, 3), atol=1e-5)
+    with pytest.raises(MotionGenError, match="own_tails_depth"):
+        _model(own_tails_depth=0)

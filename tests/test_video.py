@@ -145,8 +145,12 @@ def test_weizmann_reads_with_every_clip_assigned_a_person(real_data):
     test, train = ds.split("test"), ds.split("train")
     assert len(set(test.persons)) >= 3 and not set(test.persons) & set(train.persons)
     assert set(test.persons) == set(WEIZMANN_TEST_PERSONS) and len(test) + len(train) == 36
-    fold = train.persons_subset(sorted(set(train.persons))[::2])  # a validation fold inside the training persons
-    assert 0 < len(fold) < len(train) and set(fold.persons) < set(train.persons)
+    for k in (0, 1):  # the validation folds inside the training persons: disjoint halves, no test person
+        val, fit = set(ds.split(f"val-fold{k}").persons), set(ds.split(f"train-fold{k}").persons)
+        assert val and fit and not val & fit and val | fit == set(train.persons)
+    assert set(ds.split("val-fold0").persons) == set(ds.split("train-fold1").persons)
+    with pytest.raises(MotionGenError, match="split 'fold2'"):
+        ds.split("fold2")
     with pytest.raises(MotionGenError, match="no clip of persons p99"):
         train.persons_subset(["p99"])
 

@@ -7,7 +7,10 @@ frames) come from `data.poses2d.clip_poses`, cached per clip on the frames' cont
 
 Weizmann does not record who performs a clip; `weizmann_persons.csv` beside this file is our
 table of clip -> person, made by looking at the clips' frames (docs/formats.md says how), and
-`WEIZMANN_TEST_PERSONS` are the people held out of training (the persons' split).
+`WEIZMANN_TEST_PERSONS` are the people held out of training (the persons' split). For choosing
+between settings without touching them, `SPLITS` adds two validation folds inside the training
+persons (sorted, every other one: `val-fold0` and `val-fold1`, each trained on `train-foldK`, the
+training persons outside it).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
 WEIZMANN_TILE = 64
 WEIZMANN_FPS = 25.0
 WEIZMANN_TEST_PERSONS = ("p02", "p04", "p06")  # never in training: 12 clips, all four actions each
+SPLITS = ("train", "test", "all", "train-fold0", "val-fold0", "train-fold1", "val-fold1")
 MAX_FRAMES = 20_000  # frames of one clip (13 min at 25 fps): more is refused, not allocated
 
 
@@ -121,13 +125,20 @@ class VideoDataset:
         return out
 
     def split(self, which: str) -> VideoDataset:
-        """The persons' split: 'train' (people not in WEIZMANN_TEST_PERSONS), 'test', or 'all'."""
+        """The persons' split: 'train' (people not in WEIZMANN_TEST_PERSONS), 'test', 'all', or a
+        validation fold inside the training persons: 'val-foldK' (K = 0, 1: every other training
+        person, sorted) and 'train-foldK' (the training persons outside it)."""
         if which == "all":
             return self
-        if which not in ("train", "test"):
-            raise MotionGenError(f"split {which!r}: choose train, test or all")
-        return self.persons_subset([p for p in self.persons if (p in WEIZMANN_TEST_PERSONS) == (which == "test")],
-                                   f"the {which} persons")  # fmt: skip
+        if which not in SPLITS:
+            raise MotionGenError(f"split {which!r}: choose {', '.join(SPLITS)}")
+        train = sorted({p for p in self.persons if p not in WEIZMANN_TEST_PERSONS})
+        if which in ("train", "test"):
+            keep = train if which == "train" else [p for p in self.persons if p in WEIZMANN_TEST_PERSONS]
+        else:
+            fold = train[int(which[-1]) :: 2]
+            keep = fold if which.startswith("val") else [p for p in train if p not in fold]
+        return self.persons_subset(keep, f"the {which} persons")
 
     def persons_subset(self, persons, what: str = "") -> VideoDataset:
         """The clips of the given persons (a validation fold inside the training persons, say)."""

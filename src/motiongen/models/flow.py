@@ -44,7 +44,8 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   (guidance distillation, Meng et al., CVPR 2023; in one step, as MotionLCM's consistency
   distillation of MLD). A sample is then one network pass instead of 2 * `steps`. With
   `own_tails`, some windows' known frames are the student's own output, as a long motion's
-  later windows are.
+  later windows are (with `own_tails_depth` D, the tail of up to D windows chained as sampling
+  chains them, so that the drift of a long motion's later windows is seen in training too).
 - **Classifier-free guidance** (Ho & Salimans 2022; MDM): the action is dropped from a share
   `cond_drop` of training windows; `guidance` w > 1 samples x^_u + w (x^_c - x^_u) (twice the work).
 - **Where clips end** (`ends`): "full" moves for every frame asked for; "data" draws each motion's
@@ -93,6 +94,7 @@ class FlowConfig:
     teacher_steps: int = 4
     teacher_guidance: float = 2.0
     own_tails: float = 0.0  # share of the known-prefix windows whose known frames are the student's own output
+    own_tails_depth: int = 1  # the own tail is that of the d-th of d chained windows, d drawn from 1..this per batch
     # sampling defaults (sample, evaluate, the API); training ignores them
     steps: int = 4
     guidance: float = 1.0
@@ -234,6 +236,8 @@ class MotionFlow(MotionGenerator):
                                  f"({window} frames) hold a patch ({cfg.patch})")  # fmt: skip
         if not 0 <= cfg.max_prefix < window:
             raise MotionGenError(f"model.max_prefix must be in 0..{window - 1}, not {cfg.max_prefix}")
+        if not 1 <= cfg.own_tails_depth <= 16:
+            raise MotionGenError(f"model.own_tails_depth must be in 1..16, not {cfg.own_tails_depth}")
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
         self.window, self.root = window, skeleton.root
         D, P, W = num_joints * 3, cfg.patch, cfg.width
@@ -388,14 +392,17 @@ class MotionFlow(MotionGenerator):
         pick = (k > 0) & (torch.rand(B, device=x.device) < self.config.own_tails)
         if not bool(pick.any()):
             return x
+        D = self.config.own_tails_depth
+        depth = 1 if D == 1 else int(torch.randint(1, D + 1, ()))
+        at = ((T - k)[:, None] + torch.arange(T, device=x.device)[None]).clamp(max=T - 1)
+        rows = torch.arange(B, device=x.device)[:, None]
         with torch.no_grad():
-            none = torch.zeros(B, T, dtype=torch.bool, device=x.device)
-            made = self.denormalize(self._flow(torch.randn_like(x), self.action(action), None, torch.zeros_like(x),
-                                               none, None, 1, 1.0))  # fmt: skip
-            at = ((T - k)[:, None] + torch.arange(T, device=x.device)[None]).clamp(max=T - 1)
-            tail = made[torch.arange(B, device=x.device)[:, None], at]
-            tail = self.normalize(tail - tail[:, :1, self.root : self.root + 1])
-        return torch.where((pick[:, None] & known_mask)[..., None], tail, x)
+            cond, known, mask = self.action(action), torch.zeros_like(x), torch.zeros_like(known_mask)
+            for _ in range(depth):  # window after window, each knowing the last one's tail
+                made = self.denormalize(self._flow(torch.randn_like(x), cond, None, known, mask, None, 1, 1.0))
+                tail = made[rows, at]
+                known, mask = self.normalize(tail - tail[:, :1, self.root : self.root + 1]), known_mask
+        return torch.where((pick[:, None] & known_mask)[..., None], known, x)
 
     def teacher(self) -> MotionFlow:
         """The frozen flow model a student is distilled from: loaded once, not part of these weights."""

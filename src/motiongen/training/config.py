@@ -27,7 +27,7 @@ class DataConfig:
     pad_mask: bool = False  # batches carry a mask of each window's real frames (padding repeats the last pose)
     chain_clips: bool = False  # a window past its clip's end goes on into a same-action clip, not padding
     chain_blend: int = 8  # frames interpolated between chained clips
-    split: str = "all"  # a video dataset's persons' split: train, test or all (data/video.py)
+    split: str = "all"  # a video dataset's persons' split: train, test, all, or a fold (data/video.py SPLITS)
 
 
 @dataclass
@@ -125,8 +125,10 @@ def check_run_config(cfg: RunConfig) -> None:
     ]:
         if not ok:
             raise MotionGenError(f"{key}={value} is out of range")
-    if d.split not in ("train", "test", "all"):
-        raise MotionGenError(f"data.split={d.split!r}: choose train, test or all")
+    from motiongen.data.video import SPLITS
+
+    if d.split not in SPLITS:
+        raise MotionGenError(f"data.split={d.split!r}: choose {', '.join(SPLITS)}")
     if t.device not in ("auto", "cpu", "cuda"):
         raise MotionGenError(f"train.device={t.device!r}: choose auto, cpu or cuda")
     if t.device == "cuda":
