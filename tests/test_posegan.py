@@ -313,3 +313,25 @@ def test_posenet_augmentation_moves_the_pose_with_the_frame():
     assert 0 < mirrored < B
     aug, _ = net.augment(image, pose)
     assert aug.shape == image.shape and aug.min() >= -1 and aug.max() <= 1 and not torch.equal(aug, image)
+
+
+def test_ssim_term_is_the_metrics_ssim_and_pulls_the_frame_to_the_real_one():
+    """`ssim_index` is the one SSIM: 1 for equal frames, below 1 otherwise, the metric's value on
+    uint8 frames, and with `ssim_weight` a generator loss whose gradient raises the SSIM."""
+    from motiongen.metrics.core import ssim
+    from motiongen.models.layers import ssim_index
+
+    rng = np.random.default_rng(0)
+    a = rng.integers(0, 255, (2, 64, 64, 3)).astype(np.uint8)
+    b = np.clip(a.astype(int) + rng.integers(-40, 40, a.shape), 0, 255).astype(np.uint8)
+    assert ssim(a, a) == pytest.approx(1.0) and 0 < ssim(a, b) < 0.99
+    x = torch.tensor(a, dtype=torch.float64).permute(0, 3, 1, 2)
+    y = torch.tensor(b, dtype=torch.float64).permute(0, 3, 1, 2)
+    assert float(ssim_index(x / 255, y / 255, 1.0).mean()) == pytest.approx(ssim(a, b), abs=1e-9)
+    m = PoseGAN(PoseGANConfig(filters=4, blocks=1, disc_filters=4, gan_weight=0.0, ssim_weight=2.0), MP.bones)
+    real, fake = x.float() / 127.5 - 1, (y.float() / 127.5 - 1).requires_grad_()
+    losses = m.generator_losses({"target": real}, fake)
+    losses["ssim"].backward()
+    assert losses["ssim"].detach().item() == pytest.approx(2.0 * (1 - ssim(a, b)), abs=1e-5)
+    stepped = (fake - 0.05 * fake.grad / fake.grad.abs().max()).detach()
+    assert m.generator_losses({"target": real}, stepped)["ssim"].item() < losses["ssim"].detach().item()

@@ -8,6 +8,8 @@ import numpy as np
 import torch
 from scipy import linalg
 
+from motiongen.models.layers import ssim_index
+
 
 def confusion_matrix(logits: np.ndarray, labels: np.ndarray, num_classes: int) -> np.ndarray:
     """Counts (C, C): row = the label asked for, column = the evaluator's argmax class."""
@@ -244,20 +246,12 @@ def psnr(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def ssim(a: np.ndarray, b: np.ndarray, sigma: float = 1.5, size: int = 11) -> float:
-    """Structural similarity (Wang et al. 2004) of frames (..., H, W, 3) uint8: Gaussian window
-    (size 11, std 1.5), C1 = (0.01 L)^2, C2 = (0.03 L)^2 with L = 255, per channel, valid region,
-    averaged over pixels, channels and frames."""
+    """Structural similarity (Wang et al. 2004) of frames (..., H, W, 3) uint8 (`ssim_index`: a
+    Gaussian window, size 11, std 1.5, L = 255, per channel, valid region), averaged over pixels,
+    channels and frames."""
     x = torch.tensor(a.reshape(-1, *a.shape[-3:]), dtype=torch.float64).permute(0, 3, 1, 2)
     y = torch.tensor(b.reshape(-1, *b.shape[-3:]), dtype=torch.float64).permute(0, 3, 1, 2)
-    g = torch.exp(-((torch.arange(size, dtype=torch.float64) - size // 2) ** 2) / (2 * sigma**2))
-    w = (g[:, None] * g[None]) / g.sum() ** 2
-    w = w.expand(x.shape[1], 1, size, size)
-    blur = lambda z: torch.nn.functional.conv2d(z, w, groups=x.shape[1])  # noqa: E731
-    mx, my = blur(x), blur(y)
-    vx, vy, cxy = blur(x * x) - mx**2, blur(y * y) - my**2, blur(x * y) - mx * my
-    c1, c2 = (0.01 * 255) ** 2, (0.03 * 255) ** 2
-    s = ((2 * mx * my + c1) * (2 * cxy + c2)) / ((mx**2 + my**2 + c1) * (vx + vy + c2))
-    return float(s.mean())
+    return float(ssim_index(x, y, 255.0, sigma, size).mean())
 
 
 def inception_score(probs: np.ndarray) -> float:

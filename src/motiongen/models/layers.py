@@ -36,6 +36,21 @@ def gaussian_kl(mu: torch.Tensor, logvar: torch.Tensor, mu_p: torch.Tensor, logv
     return 0.5 * (logvar_p - logvar + (logvar.exp() + (mu - mu_p) ** 2) / logvar_p.exp() - 1).sum(-1)
 
 
+def ssim_index(x: torch.Tensor, y: torch.Tensor, data_range: float, sigma: float = 1.5, size: int = 11) -> torch.Tensor:
+    """Structural similarity (Wang et al. 2004) of images (B, C, H, W) with values spanning
+    `data_range`, per image (B,): Gaussian window (size 11, std 1.5), C1 = (0.01 L)^2,
+    C2 = (0.03 L)^2, per channel, valid region, averaged over pixels and channels. Differentiable:
+    the video GAN's SSIM term and `metrics.core.ssim` are this one function."""
+    g = torch.exp(-((torch.arange(size, dtype=x.dtype, device=x.device) - size // 2) ** 2) / (2 * sigma**2))
+    w = ((g[:, None] * g[None]) / g.sum() ** 2).expand(x.shape[1], 1, size, size)
+    blur = lambda z: nn.functional.conv2d(z, w, groups=x.shape[1])  # noqa: E731
+    mx, my = blur(x), blur(y)
+    vx, vy, cxy = blur(x * x) - mx**2, blur(y * y) - my**2, blur(x * y) - mx * my
+    c1, c2 = (0.01 * data_range) ** 2, (0.03 * data_range) ** 2
+    s = ((2 * mx * my + c1) * (2 * cxy + c2)) / ((mx**2 + my**2 + c1) * (vx + vy + c2))
+    return s.flatten(1).mean(1)
+
+
 def check_nonnegative(value: float, name: str = "temperature") -> None:
     """A finite number >= 0 (a temperature, a noise scale), or a one-line error naming it."""
     if not (np.isfinite(value) and value >= 0):

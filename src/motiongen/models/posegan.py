@@ -42,7 +42,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from motiongen.errors import MotionGenError
-from motiongen.models.layers import check_frame_size
+from motiongen.models.layers import check_frame_size, ssim_index
 from motiongen.models.registry import register_model
 
 
@@ -60,6 +60,7 @@ class PoseGANConfig:
     limb_width: float = 1.0  # limb maps' std across the bone, pixels
     gan_weight: float = 1.0
     pixel_weight: float = 10.0  # Eq. 14's L1 to the real target frame
+    ssim_weight: float = 0.0  # beyond the paper: times 1 - SSIM to the real target frame (L1 + SSIM, Zhao et al. 2017)
     # the cross-space constraints' critics (`models/posenet.py`), frozen: a posenet checkpoint
     critic: str | None = None
     pose_weight: float = 0.0  # Eq. 12: L1 between the critic's pose of the fake and the target pose (/ image size)
@@ -340,6 +341,8 @@ class PoseGAN(nn.Module):
     def generator_losses(self, batch: dict, fake: torch.Tensor) -> dict:
         c = self.config
         losses = {"pixel": c.pixel_weight * (fake - batch["target"]).abs().mean()}
+        if c.ssim_weight > 0:  # on [0, 1] frames, as the metric reads uint8 ones (SSIM is not shift-invariant)
+            losses["ssim"] = c.ssim_weight * (1 - ssim_index((fake + 1) / 2, (batch["target"] + 1) / 2, 1.0)).mean()
         if c.gan_weight > 0:
             losses["lsgan"] = c.gan_weight * ((self._judge(batch, fake) - 1) ** 2).mean()
         if c.pose_weight > 0 or c.identity_weight > 0:
