@@ -3,7 +3,8 @@
 # sample) distilled into a student started from its weights, which learns to land in one pass
 # where the teacher's guided steps land from the same noise (docs/experiments.md, MotionFlow
 # item 9); then the same distillation with half the known-prefix windows knowing the student's
-# own last frames instead of the data's, as a long motion's later windows do (item 11). One
+# own last frames instead of the data's, as a long motion's later windows do (item 11); then those
+# own frames taken from the tail of up to four windows chained as sampling chains them (item 12). One
 # command, after the teacher exists (shipped, or trained by configs/flow_humanact12.yaml):
 #   motiongen train --config configs/flow_humanact12_1step.yaml
 base: flow_humanact12.yaml
@@ -22,6 +23,9 @@ train:
   out_dir: runs/flow_humanact12_1step
 phases:
   - name: distill  # 38.9 min here (1 process x 2 threads)
-  - name: tails  # 17.7 min; the shipped weights (item 11: it started from phase 1's shipped float16 file)
+  - name: tails  # 17.7 min (item 11: it started from phase 1's shipped float16 file)
     model: {own_tails: 0.5}
     train: {steps: 1500, lr: 1.0e-4, eval_every: 0}
+  - name: chains  # 14.2 min; the shipped weights (item 12: it started from phase 2's shipped float16 file)
+    model: {own_tails: 0.5, own_tails_depth: 4}
+    train: {steps: 1000, lr: 1.0e-4, eval_every: 0}

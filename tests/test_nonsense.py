@@ -61,7 +61,8 @@ def test_a_motion_file_whose_values_mean_nothing_is_refused(tmp_path, capsys, ke
 
 @pytest.mark.parametrize("override, needle", [("train.betas=[2,3]", "train.betas"), ("train.eps=-1", "train.eps"),
                                               ("train.batch_size=100000000", "train.batch_size"),
-                                              ("train.device=tpu", "train.device")])  # fmt: skip
+                                              ("train.device=tpu", "train.device"),
+                                              ("data.split=fold3", "val-fold1")])  # fmt: skip
 def test_train_settings_out_of_range_are_refused_before_any_data_is_read(tmp_path, capsys, override, needle):
     tiny = str(ROOT / "configs" / "tiny" / "a2m.yaml")
     assert main(["train", "--config", tiny, "data.path=/nonexistent", f"train.out_dir={tmp_path}/r", override]) == 1
