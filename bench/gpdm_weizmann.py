@@ -74,18 +74,17 @@ def validate(seed: int) -> None:
 
     recipe = Path(__file__).resolve().parents[1] / "configs" / "gpdm_weizmann.yaml"
     train = load_video_dataset(data_root() / "weizmann").split("train").with_poses(progress=False)
-    persons, out = sorted(set(train.persons)), {}
+    out = {}
     for k in range(2):  # the folds of data/video.py's SPLITS
-        val = sorted(set(train.split(f"val-fold{k}").persons))
-        fit = train.split(f"train-fold{k}").pose_dataset()
+        fit, val = train.split(f"train-fold{k}"), train.split(f"val-fold{k}")
         with tempfile.TemporaryDirectory() as tmp:
             cfg = resolve_config(str(recipe), [f"train.out_dir={tmp}"], None)
-            fit_recipe(cfg, dataset=fit, quiet=True)
+            fit_recipe(cfg, dataset=fit.pose_dataset(), quiet=True)
             gen = load_pretrained(Path(tmp) / "checkpoint")
-        ds = train.persons_subset(val).pose_dataset()
+        ds = val.pose_dataset()
         for choice in ("project", "nearest"):
             rows, r, f, _, _ = measure(gen, ds, seed, choice)
-            out[f"fold{k}_{choice}"] = {"fit_persons": [p for p in persons if p not in val], "validation_persons": val,
+            out[f"fold{k}_{choice}"] = {"fit_persons": fit.person_names, "validation_persons": val.person_names,
                                         **ratios(r, f), "per_action": rows}  # fmt: skip
     score = {c: round(sum(abs(np.log(out[f"fold{k}_{c}"]["speed_ratio"])) for k in range(2)), 4)
              for c in ("project", "nearest")}  # fmt: skip

@@ -21,6 +21,7 @@ import torch
 from common import data_root, write
 
 from motiongen.data import load_dataset
+from motiongen.data.video import VideoDataset
 from motiongen.metrics.video import evaluate_video, per_time_step
 from motiongen.models.registry import load_checkpoint
 
@@ -49,7 +50,7 @@ def main() -> None:
         identity_net, persons = identity_net.eval(), imeta["data"]["persons"]
     root = data_root() / "weizmann"
     test = load_dataset(root, "video", split=args.split)
-    train = load_dataset(root, "video", split=args.split.replace("val-", "train-") if args.split != "test" else "train")
+    train = load_dataset(root, "video", split=VideoDataset.trained_on(args.split))
     t = time.perf_counter()
     res = evaluate_video(model, test, train, action_net, identity_net, persons, args.start, args.frames,
                          read_poses=not args.no_poses)  # fmt: skip

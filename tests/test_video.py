@@ -12,7 +12,7 @@ import pytest
 from motiongen.cli import main
 from motiongen.data import load_motions, save_motions
 from motiongen.data.poses2d import fill_missing, plausible
-from motiongen.data.video import WEIZMANN_TEST_PERSONS, read_frames, read_weizmann, weizmann_persons
+from motiongen.data.video import WEIZMANN_TEST_PERSONS, VideoDataset, read_frames, read_weizmann, weizmann_persons
 from motiongen.errors import MotionGenError
 from motiongen.skeleton import Skeleton, get_skeleton
 from motiongen.skeleton.projection import project_to_2d
@@ -149,6 +149,9 @@ def test_weizmann_reads_with_every_clip_assigned_a_person(real_data):
         val, fit = set(ds.split(f"val-fold{k}").persons), set(ds.split(f"train-fold{k}").persons)
         assert val and fit and not val & fit and val | fit == set(train.persons)
     assert set(ds.split("val-fold0").persons) == set(ds.split("train-fold1").persons)
+    assert [VideoDataset.trained_on(s) for s in ("test", "val-fold1")] == ["train", "train-fold1"]
+    with pytest.raises(MotionGenError, match="not one a model is measured on"):
+        VideoDataset.trained_on("train")
     with pytest.raises(MotionGenError, match="split 'fold2'"):
         ds.split("fold2")
     with pytest.raises(MotionGenError, match="no clip of persons p99"):

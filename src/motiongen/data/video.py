@@ -140,6 +140,15 @@ class VideoDataset:
             keep = fold if which.startswith("val") else [p for p in train if p not in fold]
         return self.persons_subset(keep, f"the {which} persons")
 
+    @staticmethod
+    def trained_on(which: str) -> str:
+        """The split a model measured on `which` (test or val-foldK) is trained on."""
+        if which == "test":
+            return "train"
+        if which in SPLITS and which.startswith("val-"):
+            return which.replace("val-", "train-")
+        raise MotionGenError(f"split {which!r} is not one a model is measured on: choose test, val-fold0 or val-fold1")
+
     def persons_subset(self, persons, what: str = "") -> VideoDataset:
         """The clips of the given persons (a validation fold inside the training persons, say)."""
         wanted = set(persons)

@@ -400,9 +400,14 @@ class MotionFlow(MotionGenerator):
             cond, known, mask = self.action(action), torch.zeros_like(x), torch.zeros_like(known_mask)
             for _ in range(depth):  # window after window, each knowing the last one's tail
                 made = self.denormalize(self._flow(torch.randn_like(x), cond, None, known, mask, None, 1, 1.0))
-                tail = made[rows, at]
-                known, mask = self.normalize(tail - tail[:, :1, self.root : self.root + 1]), known_mask
+                known, mask = self._as_known(made[rows, at])[0], known_mask
         return torch.where((pick[:, None] & known_mask)[..., None], known, x)
+
+    def _as_known(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Frames (B, c, J, 3) of a motion as a window's known frames: root-offset to the first of
+        them, as a training window is, and normalised; and the offset, to add back to new frames."""
+        origin = frames[:, :1, self.root : self.root + 1]
+        return self.normalize(frames - origin), origin
 
     def teacher(self) -> MotionFlow:
         """The frozen flow model a student is distilled from: loaded once, not part of these weights."""
@@ -497,10 +502,9 @@ class MotionFlow(MotionGenerator):
         while n < L:
             c = min(n, self.config.max_prefix if first else context, self.window - self.config.patch)
             w = min(self.window, c + L - n)
-            origin = out[:, n - c : n - c + 1, self.root : self.root + 1] if c else out.new_zeros(B, 1, 1, 3)
-            known = out.new_zeros(B, w, D)
+            origin, known = out.new_zeros(B, 1, 1, 3), out.new_zeros(B, w, D)
             if c:
-                known[:, :c] = self.normalize(out[:, n - c : n] - origin)
+                known[:, :c], origin = self._as_known(out[:, n - c : n])
             known_mask = (torch.arange(w, device=dev) < c)[None].expand(B, -1)
             x = self._flow(eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames, steps, guidance)
             new = self.denormalize(x[:, c:]) + origin
