@@ -315,6 +315,45 @@ def test_posenet_augmentation_moves_the_pose_with_the_frame():
     assert aug.shape == image.shape and aug.min() >= -1 and aug.max() <= 1 and not torch.equal(aug, image)
 
 
+def test_mirrored_pairs_carry_their_poses_and_the_critic_reads_them_flipped_back():
+    """With `mirror`, about half the pairs are flipped left-right: frames and both poses (the
+    value drawn at each joint is at the mirrored joint of the flipped frame), the recorded pose
+    kept; a recipe without it draws the same pairs as before; the critic's Eq. 12 term compares
+    the frame flipped back with the recorded pose."""
+    from motiongen.data.video import mirror_pose
+
+    ds = synthetic_video(n=2, T=4)
+    perm = MP.mirror_permutation
+    for c in range(2):
+        for t in range(4):
+            ds.clips[c][t] = 0
+            for j, (x, y) in enumerate(ds.poses[c][t, :, :2].astype(int)):
+                ds.clips[c][t, y, x, 0] = 10 + j
+            ds.poses[c][t, :, :2] = ds.poses[c][t, :, :2].astype(int) + 0.5
+    plain, batch = ds.batcher(0, 1.0, False, 0)(0, 16), ds.batcher(0, 1.0, True, 0)(0, 16)
+    flip = batch["mirrored"].numpy()
+    assert 0 < flip.sum() < 16 and torch.equal(plain["pose"], batch["recorded_pose"])
+    assert torch.equal(batch["pose"][~flip], plain["pose"][~flip])
+    assert np.allclose(mirror_pose(mirror_pose(plain["pose"].numpy(), perm, 64), perm, 64), plain["pose"].numpy())
+    for b in np.flatnonzero(flip):
+        for key, pose in (("target", "pose"), ("ref", "ref_pose")):
+            img = ((batch[key][b, 0] + 1) * 127.5).round()
+            px = (batch[pose][b] - 0.5).round().long()
+            assert [int(img[y, x]) for x, y in px] == [10 + perm[j] for j in range(15)]
+    seen = {}
+
+    class Critic(torch.nn.Module):
+        def forward_all(self, frame):
+            seen["frame"] = frame
+            return batch["recorded_pose"], torch.zeros(len(frame), 3)
+
+    gan = PoseGAN(PoseGANConfig(filters=4, blocks=1, disc_filters=4, pose_weight=1.0, gan_weight=0), MP.bones, 3)
+    gan.__dict__["_critic"] = Critic()
+    fake = gan.generate(batch)
+    assert float(gan.generator_losses(batch, fake)["pose"]) == 0
+    assert torch.equal(seen["frame"][flip], fake[flip].flip(-1)) and torch.equal(seen["frame"][~flip], fake[~flip])
+
+
 def test_ssim_term_is_the_metrics_ssim_and_pulls_the_frame_to_the_real_one():
     """`ssim_index` is the one SSIM: 1 for equal frames, below 1 otherwise, the metric's value on
     uint8 frames, and with `ssim_weight` a generator loss whose gradient raises the SSIM."""

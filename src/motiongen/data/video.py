@@ -202,7 +202,10 @@ class VideoDataset:
                 sequence: int = 0, **__):  # fmt: skip
         """Training pairs for a pose-guided image model: per item, a reference frame and a target
         frame of the same clip (both with a detected pose), their poses, action and person; images
-        (B, 3, H, W) in [-1, 1]. With `clip_frames` (a video classifier's), windows of that many
+        (B, 3, H, W) in [-1, 1]. With `mirror`, half the pairs are mirrored left-right, both frames
+        and both poses (x -> W - x, left and right joints swapped): "mirrored" (B,) says which, and
+        "recorded_pose" holds the target poses as recorded, for a critic that reads the frame
+        flipped back. With `clip_frames` (a video classifier's), windows of that many
         consecutive frames instead, flipped left-right half the time: "clip" (B, T, 3, H, W). With
         `sequence` (the GAN's GP smoothness term), each batch also holds one clip's `sequence`
         consecutive poses from one reference frame: "seq_ref" (1, 3, H, W), "seq_ref_pose" (1, J, 2),
@@ -215,6 +218,7 @@ class VideoDataset:
         if self.poses is None:
             raise MotionGenError(f"{self.source}: read the poses first (with_poses)")
         good = [np.flatnonzero(d) for d in self.detected]
+        perm = self.skeleton.mirror_permutation
 
         def batch(step: int, batch_size: int, rank: int = 0, world: int = 1) -> dict:
             rng = np.random.default_rng([seed, step, rank])
@@ -226,11 +230,22 @@ class VideoDataset:
                 tgt.append(self.clips[c][b])
                 pose.append(self.poses[c][b, :, :2])
                 ref_pose.append(self.poses[c][a, :, :2])
+            ref, tgt, pose, ref_pose = np.stack(ref), np.stack(tgt), np.stack(pose), np.stack(ref_pose)
+            extra = {}
+            if mirror:  # drawn after the pairs, so a recipe without mirroring replays as before
+                flip = rng.random(batch_size) < 0.5
+                width = tgt.shape[2]
+                extra = {"mirrored": torch.tensor(flip, device=device),
+                         "recorded_pose": torch.tensor(pose, dtype=torch.float32, device=device)}  # fmt: skip
+                ref[flip], tgt[flip] = ref[flip][:, :, ::-1], tgt[flip][:, :, ::-1]
+                pose[flip] = mirror_pose(pose[flip], perm, width)
+                ref_pose[flip] = mirror_pose(ref_pose[flip], perm, width)
             return {
-                "ref": frames_to_tensor(np.stack(ref)).to(device),
-                "target": frames_to_tensor(np.stack(tgt)).to(device),
-                "pose": torch.tensor(np.stack(pose), dtype=torch.float32, device=device),
-                "ref_pose": torch.tensor(np.stack(ref_pose), dtype=torch.float32, device=device),
+                "ref": frames_to_tensor(ref).to(device),
+                "target": frames_to_tensor(tgt).to(device),
+                "pose": torch.tensor(pose, dtype=torch.float32, device=device),
+                "ref_pose": torch.tensor(ref_pose, dtype=torch.float32, device=device),
+                **extra,
                 **self._labels(ci, device),
                 **(self._sequence(rng, sequence, device) if sequence else {}),
             }
@@ -277,6 +292,14 @@ class VideoDataset:
             return {"clip": frames_to_tensor(np.stack(clips)).to(device), **self._labels(ci, device)}
 
         return batch
+
+
+def mirror_pose(pose: np.ndarray, perm: list[int], width: int) -> np.ndarray:
+    """2D poses (..., J, 2) in pixels of frames `width` wide, as seen in the frames mirrored
+    left-right: x -> width - x (pixel i spans [i, i + 1)), joint j taken from joint perm[j]."""
+    out = pose[..., perm, :].copy()
+    out[..., 0] = width - out[..., 0]
+    return out
 
 
 def frames_to_tensor(frames: np.ndarray):

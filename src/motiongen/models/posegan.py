@@ -346,9 +346,13 @@ class PoseGAN(nn.Module):
         if c.gan_weight > 0:
             losses["lsgan"] = c.gan_weight * ((self._judge(batch, fake) - 1) ** 2).mean()
         if c.pose_weight > 0 or c.identity_weight > 0:
-            pose, logits = self.critic().forward_all(fake)
+            frame, target = fake, batch["pose"]
+            if "mirrored" in batch:  # the critic was trained on frames as recorded: it reads these flipped back
+                frame = torch.where(batch["mirrored"][:, None, None, None], fake.flip(-1), fake)
+                target = batch["recorded_pose"]
+            pose, logits = self.critic().forward_all(frame)
             if c.pose_weight > 0:  # Eq. 12, in units of the frame's size
-                losses["pose"] = c.pose_weight * (pose - batch["pose"]).abs().mean() / c.image_size
+                losses["pose"] = c.pose_weight * (pose - target).abs().mean() / c.image_size
             if c.identity_weight > 0:  # Eq. 15
                 losses["identity"] = c.identity_weight * F.cross_entropy(logits, batch["person"])
         if c.smooth_weight > 0:  # Eq. 13: -ln p(F(G(y0, S))) per pose point, under the action's GPDM
