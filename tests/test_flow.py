@@ -89,6 +89,26 @@ def test_long_motion_continues_from_the_tail_of_the_motion_so_far(overlap):
     assert torch.allclose(again[:, :40], long[:, :40], atol=1e-5) and not torch.allclose(again, long)
 
 
+def test_floor_motion_offsets_later_windows_horizontally_only():
+    """With floor "motion", a later window's known frames are moved by their first root's
+    horizontal position only (their height stays that of the motion's first window), so a motion
+    that keeps sinking window after window under "window" keeps its floor; the first window is
+    the same under both, and the option is checked."""
+    m = _live(_model())
+    up = torch.tensor(get_skeleton("smpl24").up)
+    frames, keep = torch.randn(2, 4, 24, 3), torch.randn(2, 1, 1, 3)
+    _, origin = m._as_known(frames, keep)
+    root = frames[:, :1, 0:1]
+    assert torch.allclose(origin @ up, keep @ up) and torch.allclose(origin - (origin @ up)[..., None] * up,
+                                                                     root - (root @ up)[..., None] * up)  # fmt: skip
+    a = torch.tensor([0, 1])
+    noise = m.make_noise(2, 40, torch.Generator().manual_seed(0))
+    win, mot = m.sample(a, 40, noise=noise, floor="window"), m.sample(a, 40, noise=noise, floor="motion")
+    assert torch.allclose(win[:, :16], mot[:, :16]) and not torch.allclose(win[:, 16:], mot[:, 16:])
+    with pytest.raises(MotionGenError, match="floor"):
+        m.sample(a, 40, seed=0, floor="room")
+
+
 def test_initial_frames_are_kept_and_the_rest_generated():
     m = _live(_model())
     init = torch.randn(2, 5, 24, 3) * 0.1

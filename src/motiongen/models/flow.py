@@ -100,6 +100,8 @@ class FlowConfig:
     guidance: float = 1.0
     context: int = 20  # frames of the motion so far that each later window knows
     blend: int = 0  # frames over which a window's first new frame is eased onto the known ones (0: off)
+    floor: Literal["window", "motion"] = "window"  # later windows' known frames offset to their own root's
+    # height ("window"), or horizontally only so that every window keeps the motion's first floor ("motion")
     ends: Literal["full", "data"] = "full"
 
 
@@ -116,6 +118,11 @@ def _check_guidance(v: float, name: str) -> None:
 def _check_blend(v: int, name: str) -> None:
     if not 0 <= v <= 1000:
         raise MotionGenError(f"{name} must be in 0..1000, not {v}")
+
+
+def _check_floor(v: str, name: str) -> None:
+    if v not in ("window", "motion"):
+        raise MotionGenError(f"{name} must be 'window' or 'motion', not {v!r}")
 
 
 def _check_ends(v: str, name: str) -> None:
@@ -216,6 +223,13 @@ class MotionFlow(MotionGenerator):
             "blend", int, "flow: frames over which new frames are eased onto known ones (0: off)", _check_blend
         ),  # fmt: skip
         SampleOption(
+            "floor",
+            str,
+            "flow: 'window' (each later window's known frames offset to their first root, height too) or "
+            "'motion' (horizontally only: every window keeps the motion's first floor)",
+            _check_floor,
+        ),  # fmt: skip
+        SampleOption(
             "ends",
             str,
             "flow: 'full' (moves to the last frame) or 'data' (own lengths as the "
@@ -240,6 +254,7 @@ class MotionFlow(MotionGenerator):
             raise MotionGenError(f"model.own_tails_depth must be in 1..16, not {cfg.own_tails_depth}")
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
         self.window, self.root = window, skeleton.root
+        self.register_buffer("up", torch.tensor(skeleton.up, dtype=torch.float32), persistent=False)
         D, P, W = num_joints * 3, cfg.patch, cfg.width
         self.pose_dim, self.tokens = D, -(-window // P)
         self.register_buffer("mean", torch.zeros(D))  # per coordinate, set from the first training batch
@@ -403,10 +418,13 @@ class MotionFlow(MotionGenerator):
                 known, mask = self._as_known(made[rows, at])[0], known_mask
         return torch.where((pick[:, None] & known_mask)[..., None], known, x)
 
-    def _as_known(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def _as_known(self, frames: torch.Tensor, keep: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Frames (B, c, J, 3) of a motion as a window's known frames: root-offset to the first of
-        them, as a training window is, and normalised; and the offset, to add back to new frames."""
+        them, as a training window is, and normalised; and the offset, to add back to new frames.
+        With `keep` (B, 1, 1, 3), the offset is horizontal only and its height that of `keep`."""
         origin = frames[:, :1, self.root : self.root + 1]
+        if keep is not None:
+            origin = origin - ((origin - keep) @ self.up)[..., None] * self.up
         return self.normalize(frames - origin), origin
 
     def teacher(self) -> MotionFlow:
@@ -481,7 +499,7 @@ class MotionFlow(MotionGenerator):
         return torch.where(seen, drawn.clamp(max=length), length)
 
     def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, context, ends,
-                blend):  # fmt: skip
+                blend, floor):  # fmt: skip
         B, D, L = len(action), self.pose_dim, length
         dev = self.mean.device
         noise = noise or self.make_noise(B, L, generator)
@@ -498,13 +516,14 @@ class MotionFlow(MotionGenerator):
         if initial_pose is not None:
             n = initial_pose.shape[1]
             out[:, :n] = initial_pose.to(dev)
-        first = True
+        first, base = True, None
         while n < L:
             c = min(n, self.config.max_prefix if first else context, self.window - self.config.patch)
             w = min(self.window, c + L - n)
             origin, known = out.new_zeros(B, 1, 1, 3), out.new_zeros(B, w, D)
-            if c:
-                known[:, :c], origin = self._as_known(out[:, n - c : n])
+            if c:  # floor "motion": later windows keep the first window's height, so its floor
+                known[:, :c], origin = self._as_known(out[:, n - c : n], base if floor == "motion" else None)
+            base = origin if first else base
             known_mask = (torch.arange(w, device=dev) < c)[None].expand(B, -1)
             x = self._flow(eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames, steps, guidance)
             new = self.denormalize(x[:, c:]) + origin
