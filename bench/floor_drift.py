@@ -34,7 +34,8 @@ MODELS = {  # name -> sampling options to compare
 def floor_change(gen: api.Generator, length: int, num: int, window: int, **options) -> dict:
     """Per action: mean over `num` motions of the lowest height in the last window minus that in the first, cm."""
     m = gen.sample(gen.action_names, num=num, length=length, seed=0, **options)
-    height = m @ np.asarray(gen.skeleton.up) * gen.skeleton.metres_per_unit  # (N, T, J), metres (samples are in dataset units)
+    # (N, T, J) metres: samples are in dataset units
+    height = m @ np.asarray(gen.skeleton.up) * gen.skeleton.metres_per_unit
     low_first, low_last = height[:, :window].min((1, 2)), height[:, -window:].min((1, 2))
     change = (low_last - low_first).reshape(len(gen.action_names), num).mean(1) * 100
     return {a: round(float(c), 1) for a, c in zip(gen.action_names, change)}
@@ -56,8 +57,8 @@ def main() -> None:
             per_action = floor_change(gen, args.length, args.num, args.window, **options)
             mean_abs = float(np.mean(np.abs(list(per_action.values()))))
             out["models"][key] = {"mean_abs_cm": round(mean_abs, 1), "per_action_cm": per_action}
-            print(f"{key:42s} mean |change| {mean_abs:7.1f} cm   worst {min(per_action.values()):8.1f} / "
-                  f"{max(per_action.values()):7.1f} cm")
+            lo, hi = min(per_action.values()), max(per_action.values())
+            print(f"{key:42s} mean |change| {mean_abs:7.1f} cm   worst {lo:8.1f} / {hi:7.1f} cm")
     write("floor_drift", out)
 
 

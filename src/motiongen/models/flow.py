@@ -30,7 +30,10 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   last `context` frames of the motion so far (root-offset to their first frame, as a training
   window is), so frame 1,200 is made the way frame 60 is. With `blend` N, each window's new
   frames are eased onto the known ones over N frames (`ease_onto`): the network alone leaves a
-  step at the first new frame.
+  step at the first new frame. With `floor` "motion", the known frames are offset horizontally
+  only: a training window starts standing at its clip's start, so the model puts the floor at a
+  standing person's feet, and a seated tail offset to its own root height is lowered onto it in
+  every window (a motion that sinks through the ground; docs/experiments.md, MotionFlow item 13).
 - **Few steps that work (`shortcut: true`).** Plain flow matching needs many steps: at 2 Euler
   steps its sample is near the class's mean motion. A shortcut model (Frans et al., ICLR 2025)
   is also told its step size d = 1/2^k and trained so that one step of size d lands where two
