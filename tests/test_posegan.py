@@ -160,6 +160,31 @@ def test_warp_generator_starts_as_the_copied_reference():
     assert (out - ref).abs().max() < 0.05
 
 
+def test_background_plate_removes_the_person_and_keeps_the_background():
+    """`fill_holes` keeps known pixels and fills a hole in a smooth image with nearby values; the
+    plate of a frame with a bright figure along its pose on a plain ramp is the ramp again; a
+    warp generator with `plate` starts as the copied reference and needs the warp."""
+    from motiongen.models.posegan import background_plate, fill_holes
+
+    ramp = torch.linspace(-0.5, 0.5, 64).view(1, 1, 1, 64).expand(2, 3, 64, 64).contiguous()
+    hole = torch.zeros(2, 1, 64, 64)
+    hole[:, :, 20:40, 25:35] = 1
+    filled = fill_holes(ramp * (1 - hole) + hole, hole)
+    assert torch.equal(filled[hole.expand_as(filled) == 0], ramp[hole.expand_as(ramp) == 0])
+    assert (filled - ramp).abs().max() < 0.1
+    pose = torch.tensor([[32.0, 12], [32, 30], [26, 50], [38, 50]]).repeat(2, 1, 1)
+    bones = [(0, 1), (1, 2), (1, 3)]
+    body = pose_maps(pose, bones, 64, 1.0, 1.5).amax(1, keepdim=True) > 0.3
+    frame = torch.where(body, torch.ones_like(ramp), ramp)
+    assert (frame - ramp).abs().max() > 1 and (background_plate(frame, pose, bones) - ramp).abs().max() < 0.1
+    cfg = PoseGANConfig(filters=4, blocks=1, disc_filters=4, generator="warp", stem_kernel=3, plate=True)
+    m = PoseGAN(cfg, MP.bones).eval()
+    ref, p = torch.rand(2, 3, 64, 64) * 2 - 1, torch.rand(2, 15, 2) * 64
+    assert (m.render(ref, p, p) - ref).abs().max() < 0.05
+    with pytest.raises(MotionGenError, match="plate needs generator: warp"):
+        PoseGAN(PoseGANConfig(filters=4, blocks=1, plate=True), MP.bones)
+
+
 def test_pose_maps_match_the_direct_formula():
     pose, bones = torch.rand(3, 15, 2) * 64, MP.bones
     m = pose_maps(pose, bones, 64, 1.5, 1.0)

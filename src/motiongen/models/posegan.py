@@ -8,7 +8,11 @@ The generator is the ResNet of Zhu et al. 2017 that the paper adapts (c7s1-f, tw
 downsamplings, `blocks` residual blocks, two upsamplings, c7s1-3, tanh), sized for 64x64 by
 `filters`; with `generator: warp` (beyond the paper; the idea behind FOMM and the thin-plate-spline
 motion model) the same network instead predicts a flow field, an occlusion mask and a residual:
-the output is mask * warp(reference, flow) + (1 - mask) * residual. A PatchGAN discriminator
+the output is mask * warp(reference, flow) + (1 - mask) * residual; with `plate`, the residual
+is itself blended with a background plate, the reference with the person's region filled from
+around it (`background_plate`), as pose-transfer models that separate the person from the
+background do (Balakrishnan et al., CVPR 2018), so the place the body left shows the wall, not
+a ghost of the body. A PatchGAN discriminator
 (70x70 receptive field cut to 64x64: three stride-2 blocks, 8x8 patches) judges a frame
 conditioned on the reference image and the target pose maps. Least-squares GAN losses; the
 pixel-identity term (Eq. 14) is L1 to the real target frame. Adam 1e-4, batch 10, Xavier init
@@ -55,6 +59,10 @@ class PoseGANConfig:
     stem_kernel: int = 7  # the first layer's kernel (the paper's: 7); it reads all the pose maps at full size
     disc_filters: int = 32
     generator: Literal["resnet", "warp"] = "resnet"
+    # beyond the paper (warp only): where the warp's mask lets go, a second mask b blends a background
+    # plate (the reference with the person's region, from its pose, filled from around it) with the
+    # residual: (1 - m) (b plate + (1 - b) residual), so the place the body left is not painted from nothing
+    plate: bool = False
     ref_pose: bool = True  # also feed the reference image's pose maps (beyond the paper)
     sigma: float = 1.5  # joint heatmaps' std, pixels at image_size
     limb_width: float = 1.0  # limb maps' std across the bone, pixels
@@ -96,6 +104,34 @@ def pose_maps(pose: torch.Tensor, bones: list[tuple[int, int]], size: int, sigma
     t = ((rx * abx + ry * aby) / (abx**2 + aby**2).clamp(min=1e-6)).clamp(0, 1)
     limbs = torch.exp(-((rx - t * abx) ** 2 + (ry - t * aby) ** 2) / (2 * width**2))
     return torch.cat([joints, limbs], 1)
+
+
+def fill_holes(image: torch.Tensor, hole: torch.Tensor, levels: int = 6) -> torch.Tensor:
+    """Images (B, C, H, W) with the pixels where hole (B, 1, H, W) is 1 filled from around them:
+    push-pull normalised averaging (a pyramid of 2x2 means of the known pixels and their share,
+    then back up, each level's own estimate where enough of it is known, the coarser one's
+    elsewhere). Known pixels are kept as they are."""
+    known = 1 - hole
+    pyramid = [(image * known, known)]
+    for _ in range(levels):
+        x, w = pyramid[-1]
+        pyramid.append((F.avg_pool2d(x, 2, ceil_mode=True), F.avg_pool2d(w, 2, ceil_mode=True)))
+    est = pyramid[-1][0] / pyramid[-1][1].clamp(min=1e-6)
+    for x, w in reversed(pyramid[:-1]):
+        up = F.interpolate(est, size=x.shape[-2:], mode="bilinear", align_corners=False)
+        a = (4 * w).clamp(max=1)
+        est = a * x / w.clamp(min=1e-6) + (1 - a) * up
+    return known * image + hole * est
+
+
+def background_plate(image: torch.Tensor, pose: torch.Tensor, bones: list[tuple[int, int]]) -> torch.Tensor:
+    """The frames (B, 3, H, W) without the person in them: the region within about 7 pixels of
+    the pose's (B, J, 2) joints and bones (maps of width 3 above 0.2, dilated by 2 pixels) filled
+    from the background around it (`fill_holes`). At 64x64 a Weizmann person's limbs are 3-6
+    pixels wide and the torso about 10."""
+    maps = pose_maps(pose.float(), bones, image.shape[-1], 3.0, 3.0)
+    hole = F.max_pool2d((maps.amax(1, keepdim=True) > 0.2).to(image.dtype), 5, 1, 2)
+    return fill_holes(image, hole)
 
 
 class ResBlock(nn.Module):
@@ -161,11 +197,14 @@ class PoseGAN(nn.Module):
         if cfg.filters < 1 or cfg.blocks < 0 or cfg.image_size % 4 or cfg.stem_kernel < 1 or cfg.stem_kernel % 2 == 0:
             raise MotionGenError("posegan: filters >= 1, blocks >= 0, an odd stem_kernel and an image size "
                                  "divisible by 4")  # fmt: skip
+        if cfg.plate and (cfg.generator != "warp" or not cfg.ref_pose):
+            raise MotionGenError("posegan: plate needs generator: warp and ref_pose (the person's region is "
+                                 "read off its pose)")  # fmt: skip
         self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
         self.num_joints = max(max(b) for b in self.bones) + 1
         maps = self.num_joints + len(self.bones)
         cin = 3 + maps * (2 if cfg.ref_pose else 1)
-        cout = 3 + (3 if cfg.generator == "warp" else 0)  # warp: flow (2) and mask (1) besides the image
+        cout = 3 + (3 if cfg.generator == "warp" else 0) + int(cfg.plate)  # warp: flow (2), mask (1); plate: b (1)
         self.generator = resnet_generator(cin, cout, cfg.filters, cfg.blocks, cfg.stem_kernel)
         self.discriminator = patch_discriminator(3 + 3 + maps, cfg.disc_filters)
         self.apply(xavier_init)
@@ -288,12 +327,17 @@ class PoseGAN(nn.Module):
         out = self.generator(torch.cat(x, 1))
         if self.config.generator == "resnet":
             return torch.tanh(out)
-        flow, mask, residual = out[:, :2], torch.sigmoid(out[:, 2:3]), torch.tanh(out[:, 3:])
+        flow, mask, residual = out[:, :2], torch.sigmoid(out[:, 2:3]), torch.tanh(out[:, 3:6])
         B, _, H, W = ref.shape
         ys, xs = torch.meshgrid(torch.linspace(-1, 1, H, device=ref.device), torch.linspace(-1, 1, W, device=ref.device),
                                 indexing="ij")  # fmt: skip
         grid = torch.stack([xs, ys], -1).unsqueeze(0) + flow.permute(0, 2, 3, 1) * (2.0 / W) * 4  # flow: 4 px/unit
         warped = F.grid_sample(ref, grid, padding_mode="border", align_corners=True)
+        if self.config.plate:
+            with torch.no_grad():
+                plate = background_plate(ref, ref_pose, self.bones)
+            b = torch.sigmoid(out[:, 6:7])
+            residual = b * plate + (1 - b) * residual
         return mask * warped + (1 - mask) * residual
 
     @torch.inference_mode()
