@@ -1,7 +1,7 @@
 """Generation speed of the pose-guided video generator at 64x64, side by side in one run: the
 paper's size (64 filters, 9 blocks, 7x7 first layer), the issue's lighter reference (32 / 6), the
-first shipped one (16 / 4, 7x7) and the shipped one (warp, 16 / 4, 3x3, with the background plate
-of run 9; without it beside), each rendering 30 frames
+first shipped one (16 / 4, 7x7), the shipped one (warp, 16 / 4, 3x3) and the same with run 9's
+background plate, each rendering 30 frames
 of one reference image per call (one clip, as `motiongen video` does), best of `--repeat`.
 Writes bench/results/video_speed.json.
 
@@ -25,8 +25,8 @@ VARIANTS = {
     "first shipped: resnet 16 / 4, 7x7 stem": dict(filters=16, blocks=4, stem_kernel=7, generator="resnet"),
     "resnet 16 / 4, 3x3 stem": dict(filters=16, blocks=4, stem_kernel=3, generator="resnet"),
     "warp 16 / 4, 7x7 stem": dict(filters=16, blocks=4, stem_kernel=7, generator="warp"),
-    "warp 16 / 4, 3x3 stem (shipped until run 9)": dict(filters=16, blocks=4, stem_kernel=3, generator="warp"),
-    "shipped: warp 16 / 4, 3x3 stem, background plate": dict(
+    "shipped: warp 16 / 4, 3x3 stem": dict(filters=16, blocks=4, stem_kernel=3, generator="warp"),
+    "warp 16 / 4, 3x3 stem, background plate (run 9, not shipped)": dict(
         filters=16, blocks=4, stem_kernel=3, generator="warp", plate=True
     ),
 }

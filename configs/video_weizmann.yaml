@@ -9,12 +9,14 @@
 # started as the copied reference), a 3x3 first layer (the 7x7 one costs half the generator's
 # time), and a lighter ResNet than the paper's (16 filters, 4 blocks). One command:
 # The GP smoothness term (Eq. 13) and Algorithm 1's GPDM refits are options (model.smooth_weight,
-# model.gpdm, model.rounds), measured in the ablation and not adopted (docs/video.md).
+# model.gpdm, model.rounds), measured in the ablation and not adopted (docs/video.md); so are an SSIM
+# term (model.ssim_weight, run 7) and a background plate (model.plate, run 9).
 #   motiongen train --config configs/video_weizmann.yaml
 data:
   path: ${MOTIONGEN_DATA}/weizmann
   format: video
   split: train
+  mirror: true  # half the pairs mirrored left-right with their poses (docs/experiments.md, the video GAN's run 8)
 model:
   name: posegan
   filters: 16
