@@ -59,6 +59,7 @@ def main() -> None:
                "split": args.split, "held_out_clips": res["clips"], "reference_frame": args.start, "frames": args.frames,
                "table_mean_and_95_interval_over_clips": res["rows"],
                "paired_difference_from_copy": res["paired_against_copy"],
+               "pose_px_and_share_found_by_clip": res["pose_by_clip"],
                "eval_seconds": round(time.perf_counter() - t, 1)}  # fmt: skip
     if args.per_step:
         curves = per_time_step(model, test, args.start, 100)

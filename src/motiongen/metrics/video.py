@@ -103,12 +103,16 @@ def _bootstrap_interval(fn, groups: list, reps: int = 200, seed: int = 0) -> tup
 def evaluate_video(model, test, train, action_net=None, identity_net=None, identity_persons: list[str] | None = None,
                    start: int = 10, frames: int = 30, read_poses: bool = True) -> dict:  # fmt: skip
     """The table: {"rows": {row: {metric: [mean, 95% interval]}}, "paired_against_copy": {row: {metric:
-    [mean, interval] of the per-clip difference from the copied reference}}, "clips", "samples", "per_clip"}."""
+    [mean, interval] of the per-clip difference from the copied reference}}, "clips", "samples", "per_clip",
+    "pose_by_clip": {row: {clip: [median pose error px or None where no pose is found, share found]}}}. A
+    row's pose error is the mean over the clips where MediaPipe finds a person at all, so read it
+    beside its share found."""
     near = NearestFrame(train)
     per: dict[str, dict[str, list]] = {r: {} for r in ROWS}
     feats: dict[str, list] = {r: [] for r in ROWS}
     probs: dict[str, list] = {r: [] for r in ROWS}
     samples, all_cases = {}, cases(test, start, frames)
+    by_clip: dict[str, dict[str, list]] = {r: {} for r in ROWS}
     for case in all_cases:
         made = {"generated": model.render_frames(case.ref, case.ref_pose, case.poses),
                 "copy": np.repeat(case.ref[None], len(case.poses), 0), "nearest": near(case.poses), "real": case.real}  # fmt: skip
@@ -122,8 +126,10 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
             if read_poses:
                 err = pose_errors(x, case.poses)
                 m.setdefault("pose_found", []).append(float(np.isfinite(err).mean()))
-                if np.isfinite(err).any():
+                found = bool(np.isfinite(err).any())
+                if found:
                     m.setdefault("pose_px", []).append(float(np.nanmedian(err)))
+                by_clip[row][case.name] = [float(np.nanmedian(err)) if found else None, float(np.isfinite(err).mean())]
             if identity_net is not None and identity_persons is not None and case.person in identity_persons:
                 m.setdefault("identity", []).append(
                     _identity_share(identity_net, x, identity_persons.index(case.person))
@@ -142,7 +148,7 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
     paired = {r: {k: list(mean_interval(np.subtract(per[r][k], per["copy"][k]))) for k in ("l1", "ssim", "psnr")}
               for r in ("generated", "nearest")}  # fmt: skip
     return {"rows": rows, "paired_against_copy": paired, "clips": [c.name for c in all_cases], "samples": samples,
-            "per_clip": {r: {k: v for k, v in m.items()} for r, m in per.items()}}  # fmt: skip
+            "per_clip": {r: {k: v for k, v in m.items()} for r, m in per.items()}, "pose_by_clip": by_clip}  # fmt: skip
 
 
 def per_time_step(model, test, start: int = 10, steps: int = 100) -> dict:
