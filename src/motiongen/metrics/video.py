@@ -125,11 +125,12 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
                 m.setdefault("psnr", []).append(psnr(x, case.real))
             if read_poses:
                 err = pose_errors(x, case.poses)
-                m.setdefault("pose_found", []).append(float(np.isfinite(err).mean()))
-                found = bool(np.isfinite(err).any())
-                if found:
-                    m.setdefault("pose_px", []).append(float(np.nanmedian(err)))
-                by_clip[row][case.name] = [float(np.nanmedian(err)) if found else None, float(np.isfinite(err).mean())]
+                share = float(np.isfinite(err).mean())
+                px = float(np.nanmedian(err)) if share else None
+                m.setdefault("pose_found", []).append(share)
+                if px is not None:
+                    m.setdefault("pose_px", []).append(px)
+                by_clip[row][case.name] = [px, share]
             if identity_net is not None and identity_persons is not None and case.person in identity_persons:
                 m.setdefault("identity", []).append(
                     _identity_share(identity_net, x, identity_persons.index(case.person))
