@@ -24,7 +24,8 @@ from motiongen.training.config import TrainConfig
 
 
 def lr_factor(cfg: TrainConfig, step: int) -> float:
-    """The learning-rate multiplier at `step`: linear warm-up, then constant, cosine to 0, or x0.1 at 75%."""
+    """The learning-rate multiplier at `step`: linear warm-up, then constant, cosine to 0, x0.1 at 75%,
+    or linear: constant for the first half and linearly to 0 over the second (Zhu et al. 2017's GANs)."""
     if cfg.warmup_steps and step < cfg.warmup_steps:
         return (step + 1) / cfg.warmup_steps
     if cfg.schedule == "cosine":
@@ -32,6 +33,8 @@ def lr_factor(cfg: TrainConfig, step: int) -> float:
         return 0.5 * (1 + math.cos(math.pi * min(t, 1.0)))
     if cfg.schedule == "step":
         return 0.1 ** int(step >= 0.75 * cfg.steps)
+    if cfg.schedule == "linear":
+        return min(1.0, 2.0 * (1.0 - step / cfg.steps))
     return 1.0
 
 
