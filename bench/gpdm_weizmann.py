@@ -4,6 +4,7 @@ with a GIF of real | sampled for the docs.
 
     MOTIONGEN_DATA=... python bench/gpdm_weizmann.py [--checkpoint gpdm_weizmann] [--gif docs/images/gpdm_weizmann.gif]
     MOTIONGEN_DATA=... python bench/gpdm_weizmann.py --validate   # the start latent, chosen on training persons
+    MOTIONGEN_DATA=... python bench/gpdm_weizmann.py --validate --set model.root_smooth=2 --name root2
 """
 
 from __future__ import annotations
@@ -18,11 +19,12 @@ from motiongen.api import load_pretrained
 from motiongen.data import load_dataset
 
 
-def speed_jitter(x: np.ndarray, fps: float) -> tuple[float, float]:
-    """Mean joint speed (px/frame) and mean jerk magnitude (px/s^3) of one clip (T, J, 3)."""
-    v = np.linalg.norm(np.diff(x, axis=0), axis=-1).mean()
+def speed_jitter(x: np.ndarray, fps: float, root: int = 0) -> tuple[float, float, float]:
+    """Mean joint speed (px/frame), mean jerk magnitude (px/s^3) and the root's own mean speed
+    (px/frame) of one clip (T, J, 3)."""
+    v = np.linalg.norm(np.diff(x, axis=0), axis=-1)
     jerk = np.linalg.norm(np.diff(x, n=3, axis=0), axis=-1).mean() * fps**3
-    return float(v), float(jerk)
+    return float(v.mean()), float(jerk), float(v[:, root].mean())
 
 
 def measure(gen, ds, seed: int, start_latent: str) -> tuple[dict, np.ndarray, np.ndarray, list, list]:
@@ -42,8 +44,8 @@ def measure(gen, ds, seed: int, start_latent: str) -> tuple[dict, np.ndarray, np
             init = (clip[:1] - clip[:1, :1]).astype(np.float32)
             fake = gen.sample_labels(np.array([a]), len(clip), seed + i, initial_pose=init,
                                      start_latent=start_latent)[0] + clip[:1, :1]  # fmt: skip
-            real_stats.append(speed_jitter(clip, ds.fps))
-            fake_stats.append(speed_jitter(fake, ds.fps))
+            real_stats.append(speed_jitter(clip, ds.fps, gen.skeleton.root))
+            fake_stats.append(speed_jitter(fake, ds.fps, gen.skeleton.root))
             motions += [clip, fake]
             titles += [f"{ds.names[i]} real", f"{name} GPDM"]
         rs, fs = np.array(real_stats[-len(idx) :]), np.array(fake_stats[-len(idx) :])
@@ -59,12 +61,14 @@ def ratios(r: np.ndarray, f: np.ndarray) -> dict:
             "speed_ratio": round(float(f[:, 0].mean() / r[:, 0].mean()), 3),
             "real_jitter_px_per_s3": round(float(r[:, 1].mean()), 1),
             "sample_jitter_px_per_s3": round(float(f[:, 1].mean()), 1),
-            "jitter_ratio": round(float(f[:, 1].mean() / r[:, 1].mean()), 3)}  # fmt: skip
+            "jitter_ratio": round(float(f[:, 1].mean() / r[:, 1].mean()), 3),
+            "real_root_speed_px_per_frame": round(float(r[:, 2].mean()), 3),
+            "sample_root_speed_px_per_frame": round(float(f[:, 2].mean()), 3)}  # fmt: skip
 
 
-def validate(seed: int) -> None:
-    """Two folds inside the training persons: the recipe fitted on every other one of them, measured
-    on the rest, for each start-latent choice. Chooses without touching the held-out persons."""
+def validate(seed: int, overrides: list[str], name: str) -> None:
+    """Two folds inside the training persons: the recipe (with `overrides`) fitted on every other one
+    of them, measured on the rest, for each start-latent choice. Touches no held-out person."""
     import tempfile
     from pathlib import Path
 
@@ -78,7 +82,7 @@ def validate(seed: int) -> None:
     for k in range(2):  # the folds of data/video.py's SPLITS
         fit, val = train.split(f"train-fold{k}"), train.split(f"val-fold{k}")
         with tempfile.TemporaryDirectory() as tmp:
-            cfg = resolve_config(str(recipe), [f"train.out_dir={tmp}"], None)
+            cfg = resolve_config(str(recipe), [*overrides, f"train.out_dir={tmp}"], None)
             fit_recipe(cfg, dataset=fit.pose_dataset(), quiet=True)
             gen = load_pretrained(Path(tmp) / "checkpoint")
         ds = val.pose_dataset()
@@ -90,8 +94,9 @@ def validate(seed: int) -> None:
              for c in ("project", "nearest")}  # fmt: skip
     ok = {c: all(out[f"fold{k}_{c}"]["jitter_ratio"] <= 1.5 for k in range(2)) for c in score}
     chosen = "nearest" if ok["nearest"] and (score["nearest"] < score["project"] or not ok["project"]) else "project"
-    write("gpdm_weizmann_start_validation", {"folds": out, "sum_abs_log_speed_ratio": score,
-                                             "jitter_within_1_5x": ok, "chosen": chosen})  # fmt: skip
+    write(f"gpdm_weizmann_validation_{name}" if name else "gpdm_weizmann_start_validation",
+          {"overrides": overrides, "folds": out, "sum_abs_log_speed_ratio": score,
+           "jitter_within_1_5x": ok, "chosen": chosen})  # fmt: skip
 
 
 def main() -> None:
@@ -101,9 +106,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--start-latent", default=None, help="project or nearest (default: the checkpoint's)")
     ap.add_argument("--validate", action="store_true", help="choose the start latent on folds of the training persons")
+    ap.add_argument("--set", action="append", default=[], help="with --validate: a recipe override (KEY=VALUE)")
+    ap.add_argument("--name", default="", help="with --validate: the results file's suffix")
     args = ap.parse_args()
     if args.validate:
-        return validate(args.seed)
+        return validate(args.seed, args.set, args.name)
     gen = load_pretrained(args.checkpoint)
     start_latent = args.start_latent or gen.options["start_latent"]
     test = load_dataset(data_root() / "weizmann", "video_poses", split="test")

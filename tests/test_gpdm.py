@@ -146,6 +146,22 @@ def test_pose_features_layout():
     assert torch.allclose(y[2, :3], x[4, 1] - x[4, 0])
 
 
+def test_root_smooth_low_passes_the_root_only():
+    """model.root_smooth: the root's jitter is taken out of the fitted pose vectors, the body about
+    the root is the same, and a still root stays still."""
+    rng = np.random.default_rng(0)
+    T = 40
+    clip = rng.normal(size=(1, 5, 3)).repeat(T, 0) + 0.3 * rng.normal(size=(T, 5, 3))
+    clip[:, :, 0] += 0.05 * np.arange(T)[:, None]  # the person walks along x at 0.05 per frame
+    rough, smooth = (GPDM(GPDMConfig(root_smooth=s, frame_step=1), 5, 1, up=(0, 1, 0)).class_sequences(
+        [clip], np.random.default_rng(0))[0] for s in (0.0, 3.0))  # fmt: skip
+    assert np.allclose(rough[:, :-3], smooth[:, :-3], atol=1e-5)  # the root-centred body
+    step_rough, step_smooth = rough[5:-5, -3], smooth[5:-5, -3]  # the root's step along x
+    assert np.abs(step_smooth - 0.05).mean() < 0.3 * np.abs(step_rough - 0.05).mean()
+    with pytest.raises(MotionGenError, match="root_smooth=-1"):
+        GPDM(GPDMConfig(root_smooth=-1.0), 5, 1)
+
+
 def test_config_ranges_refused():
     with pytest.raises(MotionGenError, match="model.max_frames=1 is out of range"):
         GPDM(GPDMConfig(max_frames=1), 24, 3)

@@ -42,6 +42,7 @@ from typing import Literal
 
 import numpy as np
 import torch
+from scipy.ndimage import gaussian_filter1d
 from torch import nn
 
 from motiongen.errors import MotionGenError
@@ -84,6 +85,10 @@ class GPDMConfig:
     # which can land off the class's trajectories for an unseen person's pose (the path then travels
     # back to them, fast); "nearest" takes the latent of the nearest training pose, on a trajectory
     start_latent: Literal["project", "nearest"] = "project"
+    # fitting only: the root's track low-passed by a Gaussian of this std (frames) before the pose
+    # vectors are taken, the body about it untouched; a pose detector's frame-to-frame jitter of the
+    # pelvis is not motion, and the observation GP otherwise learns it as root steps. 0: as recorded
+    root_smooth: float = 0.0
     kappa: float = 1e3  # std of the Gaussian prior on each w_k
     subset_seed: int = 0  # which clips of a class go in when they hold more than max_frames points
     noise_scale: float = 1.0  # sampling: latent noise, times the dynamics GP's predictive std
@@ -406,6 +411,7 @@ class GPDM(MotionGenerator):
             ("lbfgs_steps", cfg.lbfgs_steps, cfg.lbfgs_steps >= 1),
             ("kappa", cfg.kappa, cfg.kappa > 0),
             ("hmc_steps", cfg.hmc_steps, cfg.hmc_steps >= 0),
+            ("root_smooth", cfg.root_smooth, math.isfinite(cfg.root_smooth) and cfg.root_smooth >= 0),
         ]:
             if not ok:
                 raise MotionGenError(f"model.{key}={value} is out of range")
@@ -427,7 +433,11 @@ class GPDM(MotionGenerator):
         `max_sequence_frames` points from each and `max_frames` in all."""
         cfg, out, total = self.config, [], 0
         for i in rng.permutation(len(clips)):
-            x = torch.as_tensor(np.asarray(clips[i], dtype=np.float32) * self.scale)
+            x = np.asarray(clips[i], dtype=np.float32) * self.scale
+            if cfg.root_smooth > 0:
+                r = x[:, self.root]
+                x = x + (gaussian_filter1d(r, cfg.root_smooth, axis=0, mode="nearest") - r)[:, None]
+            x = torch.as_tensor(x)
             y = pose_features(x, self.root, cfg.frame_step, self.up)[: cfg.max_sequence_frames]
             y = y[: cfg.max_frames - total]
             if len(y) >= 2:
