@@ -235,6 +235,24 @@ def test_video_evaluation_rows_and_baselines():
     assert curves["step"] == [1, 2, 3] and curves["clips"] == [3, 3, 3]
 
 
+def test_pose_error_counts_frames_with_no_person_as_misses(monkeypatch):
+    """pose_within_2px and pose_px_all_frames count a frame where MediaPipe finds no one as a miss,
+    so a row that is read well only where it is read at all does not look good."""
+    import motiongen.metrics.video as mv
+
+    ds = synthetic_video(n=2, T=14)
+    gan = PoseGAN(PoseGANConfig(filters=4, blocks=1, disc_filters=4, generator="warp", stem_kernel=3), MP.bones).eval()
+    per_clip = [np.array([1.0, 1.0, np.nan]), np.array([np.nan, np.nan, 3.0])]
+    calls = iter(range(8))  # for each clip, each of the 4 rows
+    monkeypatch.setattr(mv, "pose_errors", lambda frames, poses: per_clip[next(calls) // 4])
+    rows = mv.evaluate_video(gan, ds, ds, start=10, frames=3)["rows"]
+    g = rows["generated"]
+    assert g["pose_px"][0] == pytest.approx(2.0) and g["pose_found"][0] == pytest.approx(0.5)
+    assert g["pose_within_2px"][0] == pytest.approx((2 / 3 + 0) / 2)
+    assert g["pose_px_all_frames"][0] is None  # 3 of 6 frames missed: the median is a miss
+    assert "none: most frames missed" in mv.format_video_table(rows)
+
+
 def test_video_evaluate_refuses_what_is_not_a_video_model(tmp_path, capsys):
     assert main(["video", "evaluate", "--checkpoint", "humanact12", "--data", str(tmp_path), "--out",
                  str(tmp_path / "r")]) == 1  # fmt: skip

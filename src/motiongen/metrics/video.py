@@ -10,6 +10,9 @@ frames themselves (the ceiling of the classifiers, the floor of the pose error).
     pose_px          MediaPipe's pose read off the frames against the target pose: per frame, the
                      mean over joints of the distance in pixels; per clip, the median over the
                      frames where a pose is found (`pose_found`: their share)
+    pose_within_2px  the share of frames in which MediaPipe finds a person within 2 px of the target
+                     pose: a frame with no person found counts as a miss, so this one number holds
+                     both (the issue's "median pose error at most 2 px" is this share at least 0.5)
     identity         the share of frames that an identity classifier over all the persons (a
                      `posenet` trained on every person's real frames) names the reference's person
     action           whether a video action classifier trained on the training persons' real clips
@@ -17,8 +20,9 @@ frames themselves (the ceiling of the classifiers, the floor of the pose error).
 
 and over the set: a FID in that classifier's per-frame features (frames of the row against the
 real frames) and an Inception-style score of its clip probabilities (no ImageNet weights can be had
-offline: this is the feature space). Means with 95% intervals over clips (bootstrap over clips
-for the set measures). `per_time_step` follows one reference frame to 100 frames (the paper's
+offline: this is the feature space), and `pose_px_all_frames`, the median pose error over all the
+row's frames with a frame where no person is found counted as an infinite error (None where more
+than half are). Means with 95% intervals over clips (bootstrap over clips for the set measures). `per_time_step` follows one reference frame to 100 frames (the paper's
 Figure 6).
 """
 
@@ -113,6 +117,7 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
     probs: dict[str, list] = {r: [] for r in ROWS}
     samples, all_cases = {}, cases(test, start, frames)
     by_clip: dict[str, dict[str, list]] = {r: {} for r in ROWS}
+    errors: dict[str, list] = {r: [] for r in ROWS}  # per clip, per frame; inf where no person is found
     for case in all_cases:
         made = {"generated": model.render_frames(case.ref, case.ref_pose, case.poses),
                 "copy": np.repeat(case.ref[None], len(case.poses), 0), "nearest": near(case.poses), "real": case.real}  # fmt: skip
@@ -128,6 +133,8 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
                 share = float(np.isfinite(err).mean())
                 px = float(np.nanmedian(err)) if share else None
                 m.setdefault("pose_found", []).append(share)
+                m.setdefault("pose_within_2px", []).append(float(np.mean(err <= 2.0)))  # NaN: a miss
+                errors[row].append(np.where(np.isfinite(err), err, np.inf))
                 if px is not None:
                     m.setdefault("pose_px", []).append(px)
                 by_clip[row][case.name] = [px, share]
@@ -141,6 +148,11 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
                 probs[row].append(p)
                 m.setdefault("action", []).append(float(p.argmax() == case.action))
     rows = {r: {k: list(mean_interval(v)) for k, v in m.items()} for r, m in per.items()}
+    if read_poses:
+        for r in ROWS:
+            with np.errstate(invalid="ignore"):  # resampled medians may be inf
+                med, half = _bootstrap_interval(lambda g: float(np.median(np.concatenate(g))), errors[r])
+            rows[r]["pose_px_all_frames"] = [med if np.isfinite(med) else None, half if np.isfinite(half) else None]
     if action_net is not None:
         real = np.concatenate(feats["real"])
         for r in ROWS:
@@ -172,16 +184,26 @@ def per_time_step(model, test, start: int = 10, steps: int = 100) -> dict:
 
 
 METRICS = (("l1", "L1 ↓"), ("ssim", "SSIM ↑"), ("psnr", "PSNR dB ↑"), ("pose_px", "pose error px ↓"),
-           ("pose_found", "pose found"), ("identity", "identity acc ↑"), ("action", "action acc"),
+           ("pose_found", "pose found"), ("pose_within_2px", "pose within 2 px ↑"),
+           ("pose_px_all_frames", "median px, misses counted ↓"), ("identity", "identity acc ↑"), ("action", "action acc"),
            ("fid", "FID ↓"), ("inception_score", "IS"))  # fmt: skip
 
 
 def format_video_table(rows: dict[str, dict[str, list[float]]]) -> str:
     """The rows as a markdown table: mean ± 95% interval per metric that any row has."""
     cols = [(k, label) for k, label in METRICS if any(k in m for m in rows.values())]
-    digits = {"psnr": 2, "pose_px": 2}
+    digits = {"psnr": 2, "pose_px": 2, "pose_px_all_frames": 2}
+
+    def cell(k: str, m: dict) -> str:
+        if k not in m:
+            return ""
+        if m[k][0] is None:
+            return "none: most frames missed"
+        half = "?" if m[k][1] is None else f"{m[k][1]:.{digits.get(k, 3)}f}"
+        return f"{m[k][0]:.{digits.get(k, 3)}f} ± {half}"
+
     out = ["| row | " + " | ".join(label for _, label in cols) + " |", "|---" * (len(cols) + 1) + "|"]
     for name, m in rows.items():
-        cells = [f"{m[k][0]:.{digits.get(k, 3)}f} ± {m[k][1]:.{digits.get(k, 3)}f}" if k in m else "" for k, _ in cols]
+        cells = [cell(k, m) for k, _ in cols]
         out.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(out)
