@@ -363,7 +363,7 @@ def test_mirrored_pairs_carry_their_poses_and_the_critic_reads_them_flipped_back
     value drawn at each joint is at the mirrored joint of the flipped frame), the recorded pose
     kept; a recipe without it draws the same pairs as before; the critic's Eq. 12 term compares
     the frame flipped back with the recorded pose."""
-    from motiongen.data.video import mirror_pose
+    from motiongen.skeleton import mirror_pose
 
     ds = synthetic_video(n=2, T=4)
     perm = MP.mirror_permutation

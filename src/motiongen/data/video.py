@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from motiongen.errors import MotionGenError
-from motiongen.skeleton import builtin_skeleton
+from motiongen.skeleton import builtin_skeleton, mirror_pose
 
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".webm", ".gif")
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
@@ -292,14 +292,6 @@ class VideoDataset:
             return {"clip": frames_to_tensor(np.stack(clips)).to(device), **self._labels(ci, device)}
 
         return batch
-
-
-def mirror_pose(pose: np.ndarray, perm: list[int], width: int) -> np.ndarray:
-    """2D poses (..., J, 2) in pixels of frames `width` wide, as seen in the frames mirrored
-    left-right: x -> width - x (pixel i spans [i, i + 1)), joint j taken from joint perm[j]."""
-    out = pose[..., perm, :].copy()
-    out[..., 0] = width - out[..., 0]
-    return out
 
 
 def frames_to_tensor(frames: np.ndarray):

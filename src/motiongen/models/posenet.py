@@ -30,7 +30,7 @@ from torch import nn
 from motiongen.errors import MotionGenError
 from motiongen.models.layers import check_frame_size, conv_trunk
 from motiongen.models.registry import register_model
-from motiongen.skeleton import Skeleton
+from motiongen.skeleton import Skeleton, mirror_pose
 
 
 @dataclass
@@ -115,7 +115,7 @@ class PoseNet(nn.Module):
         dev = image.device
         if self.mirror is not None:
             flip = torch.rand(B, device=dev) < 0.5
-            flipped = pose[:, self.mirror] * torch.tensor([-1.0, 1.0], device=dev) + torch.tensor([W, 0.0], device=dev)
+            flipped = mirror_pose(pose, self.mirror, W)
             image = torch.where(flip[:, None, None, None], image.flip(-1), image)
             pose = torch.where(flip[:, None, None], flipped, pose)
         s = self.config.augment_shift

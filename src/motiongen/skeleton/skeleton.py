@@ -389,3 +389,11 @@ def get_skeleton(name_or_path: str | Path) -> Skeleton:
     if p.suffix.lower() == ".json" and p.exists():
         return Skeleton.from_json(p)
     raise MotionGenError(f"unknown skeleton {s!r}: use one of {sorted(_REGISTRY)} or a .json file")
+
+
+def mirror_pose(pose, perm: list[int], width: float):
+    """2D poses (..., J, 2+) in pixels of frames `width` wide, numpy or torch, as seen in the frames
+    mirrored left-right: x -> width - x (pixel i spans [i, i + 1)), joint j taken from joint perm[j]."""
+    out = pose[..., perm, :]  # indexing by a list copies, in numpy and in torch
+    out[..., 0] = width - out[..., 0]
+    return out
