@@ -4,7 +4,8 @@
 # persons only (data.split=train: the persons' split of data/video.py holds p02, p04, p06 out).
 # A pose point every 2 frames (12.5 Hz), 3-D latents, Algorithm 1 with L-BFGS, and the balanced
 # GPDM (the dynamics term weighted by D/d: chosen over the plain MAP, which switched the RBF part of
-# the dynamics off, and over fixed dynamics hyperparameters; docs/experiments.md). One command:
+# the dynamics off, and over fixed dynamics hyperparameters; docs/experiments.md), fitted to the
+# root's track low-passed by a Gaussian of std 2 frames. One command:
 #   motiongen train --config configs/gpdm_weizmann.yaml
 # The poses are read once (about 70 s here, then cached); fitting takes about a minute.
 data:
@@ -22,6 +23,7 @@ model:
   lbfgs_steps: 25
   balanced: true
   start_blend: 10  # a held-out person's first pose continues without a jump (their body is not a training body)
+  root_smooth: 2.0  # the root's track low-passed (std 2 frames) before the fit: MediaPipe's pelvis jitter is not motion (docs/experiments.md, 2D GPDM item 10)
 train:
   threads: 2
   out_dir: runs/gpdm_weizmann
