@@ -22,8 +22,8 @@ and over the set: a FID in that classifier's per-frame features (frames of the r
 real frames) and an Inception-style score of its clip probabilities (no ImageNet weights can be had
 offline: this is the feature space), and `pose_px_all_frames`, the median pose error over all the
 row's frames with a frame where no person is found counted as an infinite error (None where more
-than half are). Means with 95% intervals over clips (bootstrap over clips for the set measures). `per_time_step` follows one reference frame to 100 frames (the paper's
-Figure 6).
+than half are). Means with 95% intervals over clips (bootstrap over clips for the set measures).
+`per_time_step` follows one reference frame to 100 frames (the paper's Figure 6).
 """
 
 from __future__ import annotations
