@@ -7,7 +7,8 @@
 # both from the frozen critic `posenet_weizmann` (configs/posenet_weizmann.yaml). Beyond the paper,
 # chosen by the ablation in docs/video.md: the warping generator (flow + occlusion mask + residual,
 # started as the copied reference), a 3x3 first layer (the 7x7 one costs half the generator's
-# time), and a lighter ResNet than the paper's (16 filters, 4 blocks). One command:
+# time), a lighter ResNet than the paper's (16 filters, 4 blocks), and the learning rate decayed
+# linearly to 0 over the second half of 10,000 steps, as Zhu et al. 2017 train theirs. One command:
 # The GP smoothness term (Eq. 13) and Algorithm 1's GPDM refits are options (model.smooth_weight,
 # model.gpdm, model.rounds), measured in the ablation and not adopted (docs/video.md); so are an SSIM
 # term (model.ssim_weight, run 7) and a background plate (model.plate, run 9).
@@ -30,9 +31,10 @@ model:
   pose_weight: 10.0
   identity_weight: 1.0
 train:
-  steps: 5000
+  steps: 10000
   batch_size: 10
   lr: 1.0e-4
+  schedule: linear  # constant for 5,000 steps, then linearly to 0 (Zhu et al. 2017; docs/experiments.md, the video GAN's run 10)
   betas: [0.5, 0.999]
   grad_clip: 0.0
   image_pool: 50
