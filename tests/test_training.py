@@ -152,7 +152,9 @@ def test_resume_continues_exactly(tmp_path, humanact12_dir):
 
 
 def test_linear_schedule_values():
-    cfg = resolve_config(str(TINY / "a2m.yaml"), ["train.schedule=linear", "train.steps=10", "train.warmup_steps=0"], None)
+    cfg = resolve_config(
+        str(TINY / "a2m.yaml"), ["train.schedule=linear", "train.steps=10", "train.warmup_steps=0"], None
+    )
     assert [lr_factor(cfg.train, s) for s in (0, 5, 8, 10)] == pytest.approx([1.0, 1.0, 0.4, 0.0])
 
 
@@ -164,7 +166,9 @@ def test_linear_resume_of_constant_run_is_exact(tmp_path, humanact12_dir):
     train(_cfg("a2m", tmp_path / "part", humanact12_dir, "train.warmup_steps=0", "train.steps=3"), quiet=True)
     more = resolve_config(None, ["train.steps=6", "train.schedule=linear"], str(tmp_path / "part"))
     resumed = train(more, resume=str(tmp_path / "part"), quiet=True)
-    assert [h["loss"] for h in resumed.history] == pytest.approx([h["loss"] for h in full.history][-len(resumed.history):], rel=1e-6, abs=1e-9)
+    assert [h["loss"] for h in resumed.history] == pytest.approx(
+        [h["loss"] for h in full.history][-len(resumed.history) :], rel=1e-6, abs=1e-9
+    )
     a, b = _weights(tmp_path / "full"), _weights(tmp_path / "part")
     assert all(torch.allclose(a[k], b[k], atol=1e-6) for k in a)
 

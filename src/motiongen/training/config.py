@@ -39,7 +39,8 @@ class TrainConfig:
     betas: tuple[float, float] = (0.9, 0.999)
     eps: float = 1e-8  # Adam's eps (our losses are means over frames, not sums)
     grad_clip: float = 1.0  # max gradient norm; 0 disables
-    schedule: Literal["constant", "cosine", "step", "linear"] = "constant"  # linear: constant, then to 0 over the second half
+    # linear: constant for the first half of the steps, then linearly to 0
+    schedule: Literal["constant", "cosine", "step", "linear"] = "constant"
     warmup_steps: int = 0
     seed: int = 0
     log_every: int = 50
