@@ -116,8 +116,7 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
     feats: dict[str, list] = {r: [] for r in ROWS}
     probs: dict[str, list] = {r: [] for r in ROWS}
     samples, all_cases = {}, cases(test, start, frames)
-    by_clip: dict[str, dict[str, list]] = {r: {} for r in ROWS}
-    errors: dict[str, list] = {r: [] for r in ROWS}  # per clip, per frame; inf where no person is found
+    errors: dict[str, list] = {r: [] for r in ROWS}  # per clip, per frame; NaN where no person is found
     for case in all_cases:
         made = {"generated": model.render_frames(case.ref, case.ref_pose, case.poses),
                 "copy": np.repeat(case.ref[None], len(case.poses), 0), "nearest": near(case.poses), "real": case.real}  # fmt: skip
@@ -129,15 +128,7 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
                 m.setdefault("ssim", []).append(ssim(x, case.real))
                 m.setdefault("psnr", []).append(psnr(x, case.real))
             if read_poses:
-                err = pose_errors(x, case.poses)
-                share = float(np.isfinite(err).mean())
-                px = float(np.nanmedian(err)) if share else None
-                m.setdefault("pose_found", []).append(share)
-                m.setdefault("pose_within_2px", []).append(float(np.mean(err <= 2.0)))  # NaN: a miss
-                errors[row].append(np.where(np.isfinite(err), err, np.inf))
-                if px is not None:
-                    m.setdefault("pose_px", []).append(px)
-                by_clip[row][case.name] = [px, share]
+                errors[row].append(pose_errors(x, case.poses))
             if identity_net is not None and identity_persons is not None and case.person in identity_persons:
                 m.setdefault("identity", []).append(
                     _identity_share(identity_net, x, identity_persons.index(case.person))
@@ -147,11 +138,23 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
                 feats[row].append(f)
                 probs[row].append(p)
                 m.setdefault("action", []).append(float(p.argmax() == case.action))
+    by_clip: dict[str, dict[str, list]] = {r: {} for r in ROWS}
+    if read_poses:  # every pose measure from the per-frame errors
+        for r in ROWS:
+            for case, err in zip(all_cases, errors[r]):
+                share = float(np.isfinite(err).mean())
+                px = float(np.nanmedian(err)) if share else None
+                per[r].setdefault("pose_found", []).append(share)
+                per[r].setdefault("pose_within_2px", []).append(float(np.mean(err <= 2.0)))  # NaN: a miss
+                if px is not None:
+                    per[r].setdefault("pose_px", []).append(px)
+                by_clip[r][case.name] = [px, share]
     rows = {r: {k: list(mean_interval(v)) for k, v in m.items()} for r, m in per.items()}
     if read_poses:
         for r in ROWS:
+            missed_inf = [np.where(np.isfinite(e), e, np.inf) for e in errors[r]]
             with np.errstate(invalid="ignore"):  # resampled medians may be inf
-                med, half = _bootstrap_interval(lambda g: float(np.median(np.concatenate(g))), errors[r])
+                med, half = _bootstrap_interval(lambda g: float(np.median(np.concatenate(g))), missed_inf)
             rows[r]["pose_px_all_frames"] = [med if np.isfinite(med) else None, half if np.isfinite(half) else None]
     if action_net is not None:
         real = np.concatenate(feats["real"])
