@@ -130,7 +130,8 @@ def main() -> None:
         "training_persons_speed_px_per_frame": round(float(train_speed.mean()), 3),
         "training_over_held_out_speed": round(float(train_speed.mean() / r[:, 0].mean()), 3),
     }
-    write("gpdm_weizmann" if start_latent == "project" else f"gpdm_weizmann_{start_latent}", figures)
+    default = start_latent == gen.options["start_latent"]  # the checkpoint's own setting: the main file
+    write("gpdm_weizmann" if default else f"gpdm_weizmann_{start_latent}", figures)
     if args.gif:
         from motiongen.render import render_file
 
