@@ -417,3 +417,37 @@ def test_ssim_term_is_the_metrics_ssim_and_pulls_the_frame_to_the_real_one():
     assert losses["ssim"].detach().item() == pytest.approx(2.0 * (1 - ssim(a, b)), abs=1e-5)
     stepped = (fake - 0.05 * fake.grad / fake.grad.abs().max()).detach()
     assert m.generator_losses({"target": real}, stepped)["ssim"].item() < losses["ssim"].detach().item()
+
+
+def test_learned_plate_is_held_to_the_clip_median_and_trains(tmp_path):
+    """With `learned_plate`, batches hold each pair's clip median (mirrored with its pair), the
+    generator still starts as the copied reference, its plate term is the L1 to that median, and
+    the recipe trains and resumes through the one trainer; it needs the warp and no fill plate."""
+    ds = synthetic_video(n=2, T=5)
+    batch = ds.batcher(0, 1.0, True, 0, background=True)(0, 8)
+    plain = ds.batcher(0, 1.0, True, 0)(0, 8)
+    assert torch.equal(batch["target"], plain["target"]) and "background" not in plain  # same pairs
+    for b in range(8):
+        c = ds.persons.index(ds.person_names[int(batch["person"][b])])  # one clip per person here
+        wall = np.median(ds.clips[c], 0).round().astype(np.uint8)
+        wall = wall[:, ::-1] if batch["mirrored"][b] else wall
+        want = torch.tensor(wall.copy(), dtype=torch.float32).permute(2, 0, 1) / 127.5 - 1
+        assert torch.allclose(batch["background"][b], want, atol=1e-6)
+    cfg = PoseGANConfig(filters=4, blocks=1, disc_filters=4, generator="warp", stem_kernel=3, learned_plate=2.0)
+    m = PoseGAN(cfg, MP.bones, 2)
+    fake = m.generate(batch)
+    assert (fake - batch["ref"]).abs().max() < 0.05  # mask ~1 at the start
+    plate = m._render(batch["ref"], batch["pose"], batch["ref_pose"])[1]
+    loss = m.generator_losses(batch, fake)["plate"]
+    assert loss.item() == pytest.approx((2.0 * (plate - batch["background"]).abs().mean()).item(), rel=1e-5)
+    with pytest.raises(MotionGenError, match="fake that generate"):
+        m.generator_losses(batch, fake.clone())
+    with pytest.raises(MotionGenError, match="learned_plate needs"):
+        PoseGAN(PoseGANConfig(filters=4, blocks=1, learned_plate=1.0), MP.bones)
+    tiny = str(ROOT / "configs" / "tiny" / "posegan.yaml")
+    plate_recipe = ["model.generator=warp", "model.learned_plate=1.0"]
+    train(resolve_config(tiny, [f"train.out_dir={tmp_path}/a", *plate_recipe], None), dataset=ds, quiet=True)
+    a, _ = load_checkpoint(tmp_path / "a")
+    assert_interrupted_resume_is_exact(
+        a, resolve_config(tiny, [f"train.out_dir={tmp_path}/b", *plate_recipe], None), ds
+    )

@@ -199,7 +199,7 @@ class VideoDataset:
                              self.skeleton, self.fps, list(self.names), self.source, list(self.skipped))  # fmt: skip
 
     def batcher(self, length: int, scale: float, mirror: bool, seed: int, device: str = "cpu", *_, clip_frames: int = 0,
-                sequence: int = 0, **__):  # fmt: skip
+                sequence: int = 0, background: bool = False, **__):  # fmt: skip
         """Training pairs for a pose-guided image model: per item, a reference frame and a target
         frame of the same clip (both with a detected pose), their poses, action and person; images
         (B, 3, H, W) in [-1, 1]. With `mirror`, half the pairs are mirrored left-right, both frames
@@ -209,8 +209,9 @@ class VideoDataset:
         consecutive frames instead, flipped left-right half the time: "clip" (B, T, 3, H, W). With
         `sequence` (the GAN's GP smoothness term), each batch also holds one clip's `sequence`
         consecutive poses from one reference frame: "seq_ref" (1, 3, H, W), "seq_ref_pose" (1, J, 2),
-        "seq_pose" (sequence, J, 2), "seq_action" (1,). Drawn from an rng seeded by (seed, step), so
-        resume is exact."""
+        "seq_pose" (sequence, J, 2), "seq_action" (1,). With `background`, "background" (B, 3, H, W):
+        the median of each pair's clip's frames, the wall wherever the person moves (mirrored with its
+        pair). Drawn from an rng seeded by (seed, step), so resume is exact."""
         import torch
 
         if clip_frames:
@@ -219,6 +220,7 @@ class VideoDataset:
             raise MotionGenError(f"{self.source}: read the poses first (with_poses)")
         good = [np.flatnonzero(d) for d in self.detected]
         perm = self.skeleton.mirror_permutation
+        medians = [np.median(c, 0).round().astype(np.uint8) for c in self.clips] if background else None
 
         def batch(step: int, batch_size: int, rank: int = 0, world: int = 1) -> dict:
             rng = np.random.default_rng([seed, step, rank])
@@ -232,12 +234,15 @@ class VideoDataset:
                 ref_pose.append(self.poses[c][a, :, :2])
             ref, tgt, pose, ref_pose = np.stack(ref), np.stack(tgt), np.stack(pose), np.stack(ref_pose)
             extra = {}
+            wall = np.stack([medians[c] for c in ci]) if background else None
             if mirror:  # drawn after the pairs, so a recipe without mirroring replays as before
                 flip = rng.random(batch_size) < 0.5
                 width = tgt.shape[2]
                 extra = {"mirrored": torch.tensor(flip, device=device),
                          "recorded_pose": torch.tensor(pose, dtype=torch.float32, device=device)}  # fmt: skip
                 ref[flip], tgt[flip] = ref[flip][:, :, ::-1], tgt[flip][:, :, ::-1]
+                if background:
+                    wall[flip] = wall[flip][:, :, ::-1]
                 pose[flip] = mirror_pose(pose[flip], perm, width)
                 ref_pose[flip] = mirror_pose(ref_pose[flip], perm, width)
             return {
@@ -246,6 +251,7 @@ class VideoDataset:
                 "pose": torch.tensor(pose, dtype=torch.float32, device=device),
                 "ref_pose": torch.tensor(ref_pose, dtype=torch.float32, device=device),
                 **extra,
+                **({"background": frames_to_tensor(wall).to(device)} if background else {}),
                 **self._labels(ci, device),
                 **(self._sequence(rng, sequence, device) if sequence else {}),
             }

@@ -63,6 +63,10 @@ class PoseGANConfig:
     # plate (the reference with the person's region, from its pose, filled from around it) with the
     # residual: (1 - m) (b plate + (1 - b) residual), so the place the body left is not painted from nothing
     plate: bool = False
+    # beyond the paper (warp only), instead of `plate`: > 0 the generator paints the plate itself from
+    # its input (3 more channels, and b), held by L1 times this weight to the clip's median frame,
+    # the wall wherever the person moves (training only: Weizmann's camera does not move)
+    learned_plate: float = 0.0
     ref_pose: bool = True  # also feed the reference image's pose maps (beyond the paper)
     sigma: float = 1.5  # joint heatmaps' std, pixels at image_size
     limb_width: float = 1.0  # limb maps' std across the bone, pixels
@@ -200,11 +204,14 @@ class PoseGAN(nn.Module):
         if cfg.plate and (cfg.generator != "warp" or not cfg.ref_pose):
             raise MotionGenError("posegan: plate needs generator: warp and ref_pose (the person's region is "
                                  "read off its pose)")  # fmt: skip
+        if cfg.learned_plate < 0 or (cfg.learned_plate > 0 and (cfg.generator != "warp" or cfg.plate)):
+            raise MotionGenError("posegan: learned_plate needs generator: warp, plate: false and a weight >= 0")
         self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
         self.num_joints = max(max(b) for b in self.bones) + 1
         maps = self.num_joints + len(self.bones)
         cin = 3 + maps * (2 if cfg.ref_pose else 1)
-        cout = 3 + (3 if cfg.generator == "warp" else 0) + int(cfg.plate)  # warp: flow (2), mask (1); plate: b (1)
+        # warp: flow (2), mask (1); plate: b (1); learned_plate: the plate's colours (3) and b (1)
+        cout = 3 + (3 if cfg.generator == "warp" else 0) + int(cfg.plate) + 4 * int(cfg.learned_plate > 0)
         self.generator = resnet_generator(cin, cout, cfg.filters, cfg.blocks, cfg.stem_kernel)
         self.discriminator = patch_discriminator(3 + 3 + maps, cfg.disc_filters)
         self.apply(xavier_init)
@@ -316,8 +323,17 @@ class PoseGAN(nn.Module):
         c = self.config
         return pose_maps(pose.float(), self.bones, c.image_size, c.sigma, c.limb_width)
 
+    @property
+    def wants_background(self) -> bool:
+        """Whether training batches must hold each pair's clip median ("background"), the learned plate's target."""
+        return self.config.learned_plate > 0
+
     def render(self, ref: torch.Tensor, pose: torch.Tensor, ref_pose: torch.Tensor | None = None) -> torch.Tensor:
         """Frames (B, 3, H, W) in [-1, 1] of the person in `ref` (B, 3, H, W) in poses (B, J, 2)."""
+        return self._render(ref, pose, ref_pose)[0]
+
+    def _render(self, ref: torch.Tensor, pose: torch.Tensor, ref_pose: torch.Tensor | None = None):
+        """The frames and, with `learned_plate`, the plate the generator painted (else None)."""
         target_maps = self.maps(pose)
         x = [ref, target_maps]
         if self.config.ref_pose:
@@ -326,7 +342,7 @@ class PoseGAN(nn.Module):
             x.append(self.maps(ref_pose))
         out = self.generator(torch.cat(x, 1))
         if self.config.generator == "resnet":
-            return torch.tanh(out)
+            return torch.tanh(out), None
         flow, mask, residual = out[:, :2], torch.sigmoid(out[:, 2:3]), torch.tanh(out[:, 3:6])
         B, _, H, W = ref.shape
         ys, xs = torch.meshgrid(torch.linspace(-1, 1, H, device=ref.device), torch.linspace(-1, 1, W, device=ref.device),
@@ -338,7 +354,11 @@ class PoseGAN(nn.Module):
                 plate = background_plate(ref, ref_pose, self.bones)
             b = torch.sigmoid(out[:, 6:7])
             residual = b * plate + (1 - b) * residual
-        return mask * warped + (1 - mask) * residual
+        plate = None
+        if self.config.learned_plate > 0:
+            plate, b = torch.tanh(out[:, 6:9]), torch.sigmoid(out[:, 9:10])
+            residual = b * plate + (1 - b) * residual
+        return mask * warped + (1 - mask) * residual, plate
 
     @torch.inference_mode()
     def render_frames(self, ref: np.ndarray, ref_pose: np.ndarray, poses: np.ndarray, batch: int = 64) -> np.ndarray:
@@ -354,7 +374,9 @@ class PoseGAN(nn.Module):
         return np.concatenate(out)
 
     def generate(self, batch: dict) -> torch.Tensor:
-        return self.render(batch["ref"], batch["pose"], batch.get("ref_pose"))
+        frame, plate = self._render(batch["ref"], batch["pose"], batch.get("ref_pose"))
+        self.__dict__["_last_plate"] = (frame, plate)  # for the learned plate's loss on this fake (not module state)
+        return frame
 
     # ---- losses --------------------------------------------------------------------------------
     def _judge(self, batch: dict, frame: torch.Tensor) -> torch.Tensor:
@@ -385,6 +407,11 @@ class PoseGAN(nn.Module):
     def generator_losses(self, batch: dict, fake: torch.Tensor) -> dict:
         c = self.config
         losses = {"pixel": c.pixel_weight * (fake - batch["target"]).abs().mean()}
+        if c.learned_plate > 0:
+            made, plate = self.__dict__.get("_last_plate", (None, None))
+            if made is not fake:
+                raise MotionGenError("posegan: learned_plate's loss needs the fake that generate() made")
+            losses["plate"] = c.learned_plate * (plate - batch["background"]).abs().mean()
         if c.ssim_weight > 0:  # on [0, 1] frames, as the metric reads uint8 ones (SSIM is not shift-invariant)
             losses["ssim"] = c.ssim_weight * (1 - ssim_index((fake + 1) / 2, (batch["target"] + 1) / 2, 1.0)).mean()
         if c.gan_weight > 0:

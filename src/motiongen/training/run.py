@@ -147,6 +147,8 @@ def train(
     clips = {"clip_frames": model.clip_frames} if hasattr(model, "clip_frames") else {}  # a video classifier's windows
     if getattr(model, "sequence", 0):  # a video GAN's clip for its GP smoothness term
         clips["sequence"] = model.sequence
+    if getattr(model, "wants_background", False):  # a video GAN's learned plate: each pair's clip median
+        clips["background"] = True
     batcher = ds.batcher(d.length, d.scale, d.mirror, cfg.train.seed, device, d.pad_mask, d.chain_clips, d.chain_blend,
                          **clips)  # fmt: skip
     if not dist.is_initialized() or dist.get_rank() == 0:
