@@ -12,7 +12,8 @@ the output is mask * warp(reference, flow) + (1 - mask) * residual; with `plate`
 is itself blended with a background plate, the reference with the person's region filled from
 around it (`background_plate`), as pose-transfer models that separate the person from the
 background do (Balakrishnan et al., CVPR 2018), so the place the body left shows the wall, not
-a ghost of the body. A PatchGAN discriminator
+a ghost of the body; with `learned_plate` the generator paints that plate itself, held in training
+to the clip's median frame (the wall wherever the person moves). A PatchGAN discriminator
 (70x70 receptive field cut to 64x64: three stride-2 blocks, 8x8 patches) judges a frame
 conditioned on the reference image and the target pose maps. Least-squares GAN losses; the
 pixel-identity term (Eq. 14) is L1 to the real target frame. Adam 1e-4, batch 10, Xavier init
