@@ -59,8 +59,8 @@ def main() -> None:
     test = load_dataset(data_root() / "weizmann", "video", split=args.split)
     clip_of = dict(zip(test.names, test.clips))
     per: dict[str, dict[str, list]] = {r: {"ssim": [], "psnr": []} for r in ROWS}
-    shares, grid = [], []
-    for case in cases(test):
+    shares, grid, all_cases = [], [], cases(test)
+    for case in all_cases:
         clip = clip_of[case.name]
         median = np.median(clip.astype(np.float64), 0)
         real, n = case.real, len(case.real)
@@ -80,7 +80,7 @@ def main() -> None:
     copy = {k: np.array(per["copy"][k]) for k in ("ssim", "psnr")}
     rows = {r: {k: list(mean_interval(v)) for k, v in m.items()} for r, m in per.items()}
     paired = {r: {k: list(mean_interval(np.array(per[r][k]) - copy[k])) for k in ("ssim", "psnr")} for r in ROWS}
-    write(args.name, {"checkpoint": args.checkpoint, "split": args.split, "clips": [c.name for c in cases(test)],
+    write(args.name, {"checkpoint": args.checkpoint, "split": args.split, "clips": [c.name for c in all_cases],
                       "threshold": args.threshold, "grow": args.grow,
                       "person_share_of_pixels": round(float(np.mean(shares)), 3),
                       "table_mean_and_95_interval_over_clips": rows, "paired_against_copy": paired})  # fmt: skip

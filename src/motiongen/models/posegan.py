@@ -376,7 +376,8 @@ class PoseGAN(nn.Module):
 
     def generate(self, batch: dict) -> torch.Tensor:
         frame, plate = self._render(batch["ref"], batch["pose"], batch.get("ref_pose"))
-        self.__dict__["_last_plate"] = (frame, plate)  # for the learned plate's loss on this fake (not module state)
+        if plate is not None:  # for the learned plate's loss on this fake (not module state); else keep nothing
+            self.__dict__["_last_plate"] = (frame, plate)
         return frame
 
     # ---- losses --------------------------------------------------------------------------------
