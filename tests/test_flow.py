@@ -299,3 +299,17 @@ def test_own_tails_replace_only_known_frames_with_the_models_own_root_offset_tai
     assert torch.allclose(deep.denormalize(chained)[[0, 2, 3], 0, m.root], torch.zeros(3, 3), atol=1e-5)
     with pytest.raises(MotionGenError, match="own_tails_depth"):
         _model(own_tails_depth=0)
+
+
+def test_temperature_scales_the_starting_noise():
+    """temperature T starts the flow from T times the noise: T = 1 is the default, and an
+    out-of-range T is refused by name."""
+    m = _live(_model())
+    a = torch.tensor([0, 1])
+    noise = m.make_noise(2, 16, torch.Generator().manual_seed(0))
+    cold = m.sample(a, 16, noise=noise, temperature=0.5)
+    scaled = m.sample(a, 16, noise={**noise, "eps": noise["eps"] * 0.5})
+    assert torch.allclose(cold, scaled, atol=1e-6) and torch.allclose(m.sample(a, 16, noise=noise),
+                                                                      m.sample(a, 16, noise=noise, temperature=1.0))  # fmt: skip
+    with pytest.raises(MotionGenError, match="temperature"):
+        m.sample(a, 16, seed=0, temperature=0.0)

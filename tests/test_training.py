@@ -324,3 +324,26 @@ def test_a_kill_between_the_checkpoint_renames_is_recovered(tmp_path, humanact12
     os.replace(tmp_path / "checkpoint", tmp_path / ".checkpoint.old")
     assert np.array_equal(load_pretrained(tmp_path).sample(["walk"], length=4, seed=0), before)
     assert (tmp_path / "checkpoint" / "config.json").exists() and not (tmp_path / ".checkpoint.old").exists()
+
+
+def test_ema_checkpoints_hold_the_average_and_resume_exactly(tmp_path, humanact12_dir):
+    """With train.ema the checkpoint holds the moving average of the weights (not the last step's),
+    the periodic evaluation and sampling use it, and a run stopped and resumed ends where an
+    unstopped one does, average and raw weights both."""
+    ema = ["train.ema=0.5", "train.schedule=cosine"]
+    full = train(_cfg("a2m", tmp_path / "full", humanact12_dir, *ema), quiet=True)
+    raw = full.model.state_dict()
+    saved = _weights(tmp_path / "full")
+    avg = dict(full.ema.module.named_parameters())
+    assert all(torch.equal(saved[k], avg[k].detach()) for k in avg)
+    assert any(not torch.allclose(saved[k], raw[k]) for k in avg)  # the average is not the last step
+    assert full.sampled_model() is full.ema.module
+    with pytest.raises(KeyboardInterrupt):
+        train(_cfg("a2m", tmp_path / "part", humanact12_dir, *ema), quiet=True, extra_hooks=[KillAfter(3)])
+    resumed = train(resolve_config(None, [], str(tmp_path / "part")), resume=str(tmp_path / "part"), quiet=True)
+    assert [h["loss"] for h in resumed.history] == pytest.approx([h["loss"] for h in full.history], rel=1e-6, abs=1e-9)
+    b = _weights(tmp_path / "part")
+    assert all(torch.allclose(saved[k], b[k], atol=1e-6) for k in saved)
+    assert all(torch.allclose(raw[k], resumed.model.state_dict()[k], atol=1e-6) for k in raw)
+    with pytest.raises(MotionGenError, match="train.ema"):
+        train(_cfg("a2m", tmp_path / "bad", humanact12_dir, "train.ema=1.0"), quiet=True)

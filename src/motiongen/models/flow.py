@@ -106,6 +106,7 @@ class FlowConfig:
     floor: Literal["window", "motion"] = "window"  # later windows' known frames offset to their own root's
     # height ("window"), or horizontally only so that every window keeps the motion's first floor ("motion")
     ends: Literal["full", "data"] = "full"
+    temperature: float = 1.0  # the starting noise's scale: below 1 trades spread for typical motion
 
 
 def _check_steps(v: int, name: str) -> None:
@@ -116,6 +117,11 @@ def _check_steps(v: int, name: str) -> None:
 def _check_guidance(v: float, name: str) -> None:
     if not (math.isfinite(v) and 0 <= v <= 20):
         raise MotionGenError(f"{name} must be a number in 0..20, not {v}")
+
+
+def _check_temperature(v: float, name: str) -> None:
+    if not (math.isfinite(v) and 0 < v <= 2):
+        raise MotionGenError(f"{name} must be a number in (0, 2], not {v}")
 
 
 def _check_blend(v: int, name: str) -> None:
@@ -238,6 +244,9 @@ class MotionFlow(MotionGenerator):
             "flow: 'full' (moves to the last frame) or 'data' (own lengths as the "
             "training clips', the rest held as the protocol pads)",
             _check_ends,
+        ),  # fmt: skip
+        SampleOption(
+            "temperature", float, "flow: scale of the starting noise (below 1: less spread)", _check_temperature
         ),  # fmt: skip
     )
 
@@ -502,13 +511,13 @@ class MotionFlow(MotionGenerator):
         return torch.where(seen, drawn.clamp(max=length), length)
 
     def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, context, ends,
-                blend, floor):  # fmt: skip
+                blend, floor, temperature):  # fmt: skip
         B, D, L = len(action), self.pose_dim, length
         dev = self.mean.device
         noise = noise or self.make_noise(B, L, generator)
         if tuple(noise["eps"].shape[:2]) != (B, L):
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, frames), not {(B, L)}")
-        eps = noise["eps"].to(dev)
+        eps = noise["eps"].to(dev) * temperature
         cond = self._cond(action.to(dev), action_weights)
         uncond = None if guidance == 1 else self.action.weight[-1].expand(B, -1)
         frames = None

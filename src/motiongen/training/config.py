@@ -52,6 +52,9 @@ class TrainConfig:
     freeze: tuple[str, ...] = ()  # modules whose weights this phase leaves as they are (no gradient)
     discriminator_lr_ratio: float = 1.0  # adversarial steps: the discriminator's lr over the generator's
     image_pool: int = 0  # adversarial steps: past fakes kept for the discriminator (0: none)
+    # decay of an exponential moving average of the weights (0: off); checkpoints then hold the
+    # average, the weights one samples, and carry the raw ones in trainer_state.pt for resume
+    ema: float = 0.0
     out_dir: str = "runs/default"
     device: str = "auto"  # auto|cpu|cuda
     threads: int = 0  # torch CPU threads; 0 keeps torch's default
@@ -111,6 +114,7 @@ def check_run_config(cfg: RunConfig) -> None:
             math.isfinite(t.discriminator_lr_ratio) and t.discriminator_lr_ratio > 0,
         ),
         ("train.image_pool", t.image_pool, 0 <= t.image_pool <= 10_000),
+        ("train.ema", t.ema, 0 <= t.ema < 1),
         ("train.threads", t.threads, 0 <= t.threads <= 1024),
         ("train.lr", t.lr, math.isfinite(t.lr) and t.lr >= 0),
         ("train.weight_decay", t.weight_decay, math.isfinite(t.weight_decay) and t.weight_decay >= 0),

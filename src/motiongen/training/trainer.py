@@ -6,7 +6,9 @@ class in `training/steps.py`, chosen by the model. Every step reseeds torch from
 the dataset's batcher draws its batch from an rng seeded the same way, so a resumed run continues
 exactly where an uninterrupted one would be, and under torchrun each process takes its slice of
 the same global batch. Models fitted in closed form or by L-BFGS (`fit(dataset) -> self`) skip
-the loop (`training.run.train`) and are saved in the same checkpoint format.
+the loop (`training.run.train`) and are saved in the same checkpoint format. With `train.ema`
+the trainer keeps an exponential moving average of the weights (torch's `AveragedModel`; DiT and
+EDM sample from one): checkpoints and the periodic evaluation use the average.
 """
 
 from __future__ import annotations
@@ -73,6 +75,21 @@ class Trainer:
             raise MotionGenError(f"model {type(self.model).__name__} is not trained by steps (train_step={kind!r})")
         self.stepper = STEPS[kind](self.model, self.net, self.cfg)
         self.step = 0
+        self.ema = None
+        if self.cfg.ema:
+            from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
+
+            self.ema = AveragedModel(self.model, multi_avg_fn=get_ema_multi_avg_fn(self.cfg.ema))
+
+    def sampled_model(self) -> torch.nn.Module:
+        """The weights one samples from: the moving average with `train.ema`, else the trained ones."""
+        return self.model if self.ema is None else self.ema.module
+
+    def _saved_weights(self) -> dict[str, torch.Tensor]:
+        weights = self.model.state_dict()
+        if self.ema is not None:  # the average's parameters; buffers (normalisation, counts) as trained
+            weights.update(dict(self.ema.module.named_parameters()))
+        return weights
 
     # ---- state ---------------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
@@ -81,6 +98,7 @@ class Trainer:
             **self.stepper.state_dict(),
             "torch_rng": torch.get_rng_state(),
             "history": [list(h.items()) for h in self.history],
+            **({} if self.ema is None else {"ema": self.ema.state_dict(), "raw_weights": self.model.state_dict()}),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -88,18 +106,27 @@ class Trainer:
         self.stepper.load_state_dict(state)
         torch.set_rng_state(state["torch_rng"])
         self.history = [dict(h) for h in state["history"]]
+        if self.ema is not None:
+            if "ema" not in state:
+                raise MotionGenError("train.ema is on, but the run being resumed was trained without it")
+            self.model.load_state_dict(state["raw_weights"])  # the checkpoint's own weights are the average
+            self.ema.load_state_dict(state["ema"])
 
     def save(self, path: str | Path | None = None) -> Path | None:
         if self.rank != 0:
             return None
         meta = {**self.meta, "step": self.step}
-        return save_checkpoint(path or Path(self.cfg.out_dir) / "checkpoint", self.model, meta, self.state_dict())
+        return save_checkpoint(path or Path(self.cfg.out_dir) / "checkpoint", self._saved_weights(), meta,
+                               self.state_dict())  # fmt: skip
 
     # ---- loop ----------------------------------------------------------------------------------
     def train_step(self, step: int) -> dict[str, float]:
         torch.manual_seed(self.cfg.seed * 1_000_003 + step)
         batch = self.batcher(step, self.cfg.batch_size, self.rank, self.world)
-        return self.stepper.run(batch)
+        logs = self.stepper.run(batch)
+        if self.ema is not None:
+            self.ema.update_parameters(self.model)
+        return logs
 
     def fit(self) -> Trainer:
         for h in self.hooks:
@@ -180,7 +207,7 @@ class EvalHook(HookBase):
 
     def after_step(self, trainer: Trainer, step: int, logs: dict[str, float]) -> None:
         if trainer.rank == 0 and self.every and step % self.every == 0:
-            result = self.fn(trainer.model, step)
+            result = self.fn(trainer.sampled_model(), step)
             with open(self.log_file, "a") as fh:
                 fh.write(json.dumps({"step": step, **result}) + "\n")
 
