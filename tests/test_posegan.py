@@ -451,3 +451,26 @@ def test_learned_plate_is_held_to_the_clip_median_and_trains(tmp_path):
     assert_interrupted_resume_is_exact(
         a, resolve_config(tiny, [f"train.out_dir={tmp_path}/b", *plate_recipe], None), ds
     )
+
+
+def test_feature_matching_term_compares_the_discriminators_inner_features(tmp_path):
+    """`feature_weight`: the L1 between the discriminator's inner features of the fake and of the
+    real target (pix2pixHD), averaged over its four inner layers: zero for the real frame itself,
+    positive otherwise, with the GAN term unchanged beside it; the recipe trains and resumes."""
+    ds = synthetic_video(n=2, T=5)
+    batch = ds.batcher(0, 1.0, False, 0)(0, 4)
+    cfg = PoseGANConfig(filters=4, blocks=1, disc_filters=4, generator="warp", stem_kernel=3, feature_weight=3.0)
+    m = PoseGAN(cfg, MP.bones, 2)
+    assert m.generator_losses(batch, batch["target"])["features"].item() == pytest.approx(0.0, abs=1e-7)
+    fake = m.generate(batch)
+    losses = m.generator_losses(batch, fake)
+    _, f_fake = m._judge_features(batch, fake)
+    _, f_real = m._judge_features(batch, batch["target"])
+    want = 3.0 * sum((a - b).abs().mean() for a, b in zip(f_fake, f_real)) / 4
+    assert len(f_fake) == 4 and losses["features"].item() == pytest.approx(want.item(), rel=1e-5)
+    assert losses["lsgan"].item() == pytest.approx(((m._judge(batch, fake) - 1) ** 2).mean().item(), rel=1e-5)
+    tiny = str(ROOT / "configs" / "tiny" / "posegan.yaml")
+    extra = ["model.generator=warp", "model.feature_weight=1.0"]
+    train(resolve_config(tiny, [f"train.out_dir={tmp_path}/a", *extra], None), dataset=ds, quiet=True)
+    a, _ = load_checkpoint(tmp_path / "a")
+    assert_interrupted_resume_is_exact(a, resolve_config(tiny, [f"train.out_dir={tmp_path}/b", *extra], None), ds)

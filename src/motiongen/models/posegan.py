@@ -74,6 +74,10 @@ class PoseGANConfig:
     gan_weight: float = 1.0
     pixel_weight: float = 10.0  # Eq. 14's L1 to the real target frame
     ssim_weight: float = 0.0  # beyond the paper: times 1 - SSIM to the real target frame (L1 + SSIM, Zhao et al. 2017)
+    # beyond the paper: times the L1 between the discriminator's inner features of the fake and of
+    # the real target frame, averaged over its four inner layers (pix2pixHD's feature matching,
+    # Wang et al. 2018: the discriminator's own view of detail as a perceptual loss, with no ImageNet net)
+    feature_weight: float = 0.0
     # the cross-space constraints' critics (`models/posenet.py`), frozen: a posenet checkpoint
     critic: str | None = None
     pose_weight: float = 0.0  # Eq. 12: L1 between the critic's pose of the fake and the target pose (/ image size)
@@ -384,6 +388,15 @@ class PoseGAN(nn.Module):
     def _judge(self, batch: dict, frame: torch.Tensor) -> torch.Tensor:
         return self.discriminator(torch.cat([batch["ref"], frame, self.maps(batch["pose"])], 1))
 
+    def _judge_features(self, batch: dict, frame: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        """The discriminator's patch scores and its inner features (after each LeakyReLU)."""
+        h, feats = torch.cat([batch["ref"], frame, self.maps(batch["pose"])], 1), []
+        for layer in self.discriminator:
+            h = layer(h)
+            if isinstance(layer, nn.LeakyReLU):
+                feats.append(h)
+        return h, feats
+
     def discriminator_losses(self, batch: dict, fake: torch.Tensor) -> dict:
         real = self._judge(batch, batch["target"])
         fake = self._judge(batch, fake.detach())
@@ -416,8 +429,15 @@ class PoseGAN(nn.Module):
             losses["plate"] = c.learned_plate * (plate - batch["background"]).abs().mean()
         if c.ssim_weight > 0:  # on [0, 1] frames, as the metric reads uint8 ones (SSIM is not shift-invariant)
             losses["ssim"] = c.ssim_weight * (1 - ssim_index((fake + 1) / 2, (batch["target"] + 1) / 2, 1.0)).mean()
+        if c.feature_weight > 0:
+            score, feats = self._judge_features(batch, fake)
+            with torch.no_grad():
+                _, real = self._judge_features(batch, batch["target"])
+            fm = sum((a - b).abs().mean() for a, b in zip(feats, real)) / len(feats)
+            losses["features"] = c.feature_weight * fm
         if c.gan_weight > 0:
-            losses["lsgan"] = c.gan_weight * ((self._judge(batch, fake) - 1) ** 2).mean()
+            score = score if c.feature_weight > 0 else self._judge(batch, fake)
+            losses["lsgan"] = c.gan_weight * ((score - 1) ** 2).mean()
         if c.pose_weight > 0 or c.identity_weight > 0:
             frame, target = fake, batch["pose"]
             if "mirrored" in batch:  # the critic was trained on frames as recorded: it reads these flipped back
