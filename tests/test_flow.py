@@ -297,6 +297,12 @@ def test_own_tails_replace_only_known_frames_with_the_models_own_root_offset_tai
     chained = deep._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
     assert torch.equal(chained[~known], x[~known])
     assert torch.allclose(deep.denormalize(chained)[[0, 2, 3], 0, m.root], torch.zeros(3, 3), atol=1e-5)
+    half = _live(_model(own_tails=0.5))  # a share: the windows not picked keep the data's frames, all of them
+    half.load_state_dict(m.state_dict())
+    torch.manual_seed(3)
+    some = half._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
+    changed = (some != x).flatten(1).any(1)
+    assert torch.equal(some[~known], x[~known]) and not changed[1]
     with pytest.raises(MotionGenError, match="own_tails_depth"):
         _model(own_tails_depth=0)
 

@@ -421,14 +421,18 @@ class MotionFlow(MotionGenerator):
             return x
         D = self.config.own_tails_depth
         depth = 1 if D == 1 else int(torch.randint(1, D + 1, ()))
-        at = ((T - k)[:, None] + torch.arange(T, device=x.device)[None]).clamp(max=T - 1)
-        rows = torch.arange(B, device=x.device)[:, None]
+        idx = pick.nonzero().squeeze(1)  # only the picked windows are made: the rest keep the data's
+        n, kk, km = len(idx), k[idx], known_mask[idx]
+        at = ((T - kk)[:, None] + torch.arange(T, device=x.device)[None]).clamp(max=T - 1)
+        rows = torch.arange(n, device=x.device)[:, None]
         with torch.no_grad():
-            cond, known, mask = self.action(action), torch.zeros_like(x), torch.zeros_like(known_mask)
+            cond, known, mask = self.action(action[idx]), torch.zeros_like(x[idx]), torch.zeros_like(km)
             for _ in range(depth):  # window after window, each knowing the last one's tail
-                made = self.denormalize(self._flow(torch.randn_like(x), cond, None, known, mask, None, 1, 1.0))
-                known, mask = self._as_known(made[rows, at])[0], known_mask
-        return torch.where((pick[:, None] & known_mask)[..., None], known, x)
+                made = self.denormalize(self._flow(torch.randn_like(known), cond, None, known, mask, None, 1, 1.0))
+                known, mask = self._as_known(made[rows, at])[0], km
+        out = x.clone()
+        out[idx] = torch.where(km[..., None], known, x[idx])
+        return out
 
     def _as_known(self, frames: torch.Tensor, keep: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Frames (B, c, J, 3) of a motion as a window's known frames: root-offset to the first of
