@@ -338,6 +338,10 @@ def test_ema_checkpoints_hold_the_average_and_resume_exactly(tmp_path, humanact1
     assert all(torch.equal(saved[k], avg[k].detach()) for k in avg)
     assert any(not torch.allclose(saved[k], raw[k]) for k in avg)  # the average is not the last step
     assert full.sampled_model() is full.ema.module
+    fresh = train(_cfg("flow", tmp_path / "flow", humanact12_dir, "train.ema=0.9"), quiet=True)
+    stats = dict(fresh.model.named_buffers())  # set by the first batch, after the average was made
+    assert all(torch.equal(b, stats[k]) for k, b in fresh.sampled_model().named_buffers())
+    assert bool(fresh.sampled_model().stats_ready)
     with pytest.raises(KeyboardInterrupt):
         train(_cfg("a2m", tmp_path / "part", humanact12_dir, *ema), quiet=True, extra_hooks=[KillAfter(3)])
     resumed = train(resolve_config(None, [], str(tmp_path / "part")), resume=str(tmp_path / "part"), quiet=True)
