@@ -83,13 +83,9 @@ class Trainer:
 
     def sampled_model(self) -> torch.nn.Module:
         """The weights one samples from: the moving average with `train.ema`, else the trained ones.
-        The average's buffers are the trained model's (a flow model's statistics are set by its first batch)."""
-        if self.ema is None:
-            return self.model
-        with torch.no_grad():
-            for mine, theirs in zip(self.ema.module.buffers(), self.model.buffers()):
-                mine.copy_(theirs)
-        return self.ema.module
+        (`AveragedModel` copies the trained model's buffers at every update, such as a flow model's
+        statistics, set by its first batch.)"""
+        return self.model if self.ema is None else self.ema.module
 
     def _saved_weights(self) -> dict[str, torch.Tensor]:
         weights = self.model.state_dict()
