@@ -7,6 +7,8 @@
 # own frames taken from the tail of up to four windows chained as sampling chains them (item 12). One
 # command, after the teacher exists (shipped, or trained by configs/flow_humanact12.yaml):
 #   motiongen train --config configs/flow_humanact12_1step.yaml
+# (Since 6dcb295 phases 2 and 3 make own-tail windows only for the windows that use them, which
+# draws other random numbers than the shipped run did: a rerun is the same recipe, not the same bits.)
 base: flow_humanact12.yaml
 model:
   teacher: flow_humanact12
