@@ -29,7 +29,7 @@ phases:
     model: {own_tails: 0.5}
     train: {steps: 1500, lr: 1.0e-4, eval_every: 0}
   - name: chains  # 14.2 min; the shipped weights (item 12: it started from phase 2's shipped float16 file)
-    # context 8: a sampling default (later windows know the last 8 frames), chosen after training by
-    # docs/experiments.md MotionFlow item 16's rule (1,200-frame FID averaged 0.231 against 0.467 at 20)
-    model: {own_tails: 0.5, own_tails_depth: 4, context: 8}
+    # context 4: a sampling default (later windows know the last 4 frames), chosen after training by
+    # docs/experiments.md MotionFlow items 16-17 (1,200-frame FID averaged 0.467 / 0.231 / 0.213 at 20 / 8 / 4)
+    model: {own_tails: 0.5, own_tails_depth: 4, context: 4}
     train: {steps: 1000, lr: 1.0e-4, eval_every: 0}
