@@ -84,7 +84,7 @@ CASES = [
         ["sample", "--local_temperature", "1", "--out", "{tmp}/existing.npz"],
         "the model's sampling options: --steps",
     ),  # GlocalNet's option, not the default flow model's
-    (["sample", "--temperature", "0", "--out", "{tmp}/existing.npz"], "temperature must be"),  # flow's range
+    (["sample", "--temperature", "-0.5", "--out", "{tmp}/existing.npz"], "temperature must be"),  # flow's range
     (["sample", "--guidance", "-1", "--out", "{tmp}/existing.npz"], "guidance"),
     (["sample", "--no-such-option", "1", "--out", "{tmp}/existing.npz"], "unrecognized"),
     (["render", "{tmp}/good.npz", "--out", "{tmp}/x.gif", "--max", "0"], "--max"),

@@ -318,4 +318,4 @@ def test_temperature_scales_the_starting_noise():
     assert torch.allclose(cold, scaled, atol=1e-6) and torch.allclose(m.sample(a, 16, noise=noise),
                                                                       m.sample(a, 16, noise=noise, temperature=1.0))  # fmt: skip
     with pytest.raises(MotionGenError, match="temperature"):
-        m.sample(a, 16, seed=0, temperature=0.0)
+        m.sample(a, 16, seed=0, temperature=-1.0)

@@ -70,6 +70,7 @@ from torch import nn
 
 from motiongen.errors import MotionGenError
 from motiongen.models.base import MotionGenerator, SampleOption
+from motiongen.models.layers import check_nonnegative
 from motiongen.models.registry import register_model
 from motiongen.skeleton import Skeleton
 
@@ -117,11 +118,6 @@ def _check_steps(v: int, name: str) -> None:
 def _check_guidance(v: float, name: str) -> None:
     if not (math.isfinite(v) and 0 <= v <= 20):
         raise MotionGenError(f"{name} must be a number in 0..20, not {v}")
-
-
-def _check_temperature(v: float, name: str) -> None:
-    if not (math.isfinite(v) and 0 < v <= 2):
-        raise MotionGenError(f"{name} must be a number in (0, 2], not {v}")
 
 
 def _check_blend(v: int, name: str) -> None:
@@ -246,7 +242,7 @@ class MotionFlow(MotionGenerator):
             _check_ends,
         ),  # fmt: skip
         SampleOption(
-            "temperature", float, "flow: scale of the starting noise (below 1: less spread)", _check_temperature
+            "temperature", float, "flow: scale of the starting noise (below 1: less spread)", check_nonnegative
         ),  # fmt: skip
     )
 

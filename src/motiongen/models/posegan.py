@@ -386,10 +386,11 @@ class PoseGAN(nn.Module):
 
     # ---- losses --------------------------------------------------------------------------------
     def _judge(self, batch: dict, frame: torch.Tensor) -> torch.Tensor:
-        return self.discriminator(torch.cat([batch["ref"], frame, self.maps(batch["pose"])], 1))
+        return self._judge_features(batch, frame)[0]
 
     def _judge_features(self, batch: dict, frame: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
-        """The discriminator's patch scores and its inner features (after each LeakyReLU)."""
+        """The discriminator's patch scores of `frame` (conditioned on the reference and the target
+        pose) and its inner features (after each LeakyReLU)."""
         h, feats = torch.cat([batch["ref"], frame, self.maps(batch["pose"])], 1), []
         for layer in self.discriminator:
             h = layer(h)
@@ -429,14 +430,14 @@ class PoseGAN(nn.Module):
             losses["plate"] = c.learned_plate * (plate - batch["background"]).abs().mean()
         if c.ssim_weight > 0:  # on [0, 1] frames, as the metric reads uint8 ones (SSIM is not shift-invariant)
             losses["ssim"] = c.ssim_weight * (1 - ssim_index((fake + 1) / 2, (batch["target"] + 1) / 2, 1.0)).mean()
-        if c.feature_weight > 0:
+        if c.gan_weight > 0 or c.feature_weight > 0:  # one discriminator pass of the fake serves both terms
             score, feats = self._judge_features(batch, fake)
+        if c.feature_weight > 0:
             with torch.no_grad():
                 _, real = self._judge_features(batch, batch["target"])
             fm = sum((a - b).abs().mean() for a, b in zip(feats, real)) / len(feats)
             losses["features"] = c.feature_weight * fm
         if c.gan_weight > 0:
-            score = score if c.feature_weight > 0 else self._judge(batch, fake)
             losses["lsgan"] = c.gan_weight * ((score - 1) ** 2).mean()
         if c.pose_weight > 0 or c.identity_weight > 0:
             frame, target = fake, batch["pose"]
