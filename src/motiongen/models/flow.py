@@ -97,11 +97,13 @@ class FlowConfig:
     teacher: str | None = None  # a flow checkpoint (shipped name or folder); start the student from it (init_from)
     teacher_steps: int = 4
     teacher_guidance: float = 2.0
+    teacher_root_guidance: float | None = None  # the teacher's guidance of the root's path; None: teacher_guidance
     own_tails: float = 0.0  # share of the known-prefix windows whose known frames are the student's own output
     own_tails_depth: int = 1  # the own tail is that of the d-th of d chained windows, d drawn from 1..this per batch
     # sampling defaults (sample, evaluate, the API); training ignores them
     steps: int = 4
     guidance: float = 1.0
+    root_guidance: float | None = None  # guidance of the root's path (all joints moved with it); None: guidance's
     context: int = 20  # frames of the motion so far that each later window knows
     blend: int = 0  # frames over which a window's first new frame is eased onto the known ones (0: off)
     floor: Literal["window", "motion"] = "window"  # later windows' known frames offset to their own root's
@@ -221,6 +223,12 @@ class MotionFlow(MotionGenerator):
     sample_options = (
         SampleOption("steps", int, "flow: Euler steps per window (default: the model's own)", _check_steps),
         SampleOption("guidance", float, "flow: classifier-free guidance scale, 1 = none", _check_guidance),
+        SampleOption(
+            "root_guidance",
+            float,
+            "flow: guidance scale of the root's path alone (default: --guidance's)",
+            _check_guidance,
+        ),  # fmt: skip
         SampleOption(
             "context", int, "flow: frames each later window of a long motion knows", lambda v, n: _check_steps(v, n)
         ),  # fmt: skip
@@ -400,9 +408,10 @@ class MotionFlow(MotionGenerator):
             x = self._own_tails(x, action, known_mask)
         eps = torch.randn_like(x)
         with torch.no_grad():
-            uncond = None if cfg.teacher_guidance == 1 else teacher.action.weight[-1].expand(B, -1)
+            g, gr = cfg.teacher_guidance, cfg.teacher_root_guidance
+            uncond = None if g == 1 and gr in (None, 1) else teacher.action.weight[-1].expand(B, -1)
             target = teacher._flow(eps, teacher.action(action), uncond, x, known_mask, frames,
-                                   cfg.teacher_steps, cfg.teacher_guidance)  # fmt: skip
+                                   cfg.teacher_steps, g, gr)  # fmt: skip
         pred = self._flow(eps, self.action(action), None, x, known_mask, frames, 1, 1.0)  # the student's one step
         return self._motion_loss(pred, target, (own & ~known_mask).to(x.dtype), own, "distill_")
 
@@ -477,9 +486,10 @@ class MotionFlow(MotionGenerator):
         return {"eps": torch.randn(batch, length, self.pose_dim, generator=generator),
                 "u": torch.rand(batch, generator=generator)}  # fmt: skip
 
-    def _flow(self, eps, cond, uncond, known, known_mask, frames, steps, guidance):
+    def _flow(self, eps, cond, uncond, known, known_mask, frames, steps, guidance, root_guidance=None):
         """Integrate noise eps (B, T, D) to a clean motion in `steps` Euler steps (a shortcut model
-        is told the step size: the level nearest log2(steps))."""
+        is told the step size: the level nearest log2(steps)). With `uncond`, guidance w; with
+        `root_guidance` w_r, the root's path is guided by w_r instead and the pose about it by w."""
         B = len(eps)
         x = eps
         level = None
@@ -497,10 +507,21 @@ class MotionFlow(MotionGenerator):
                                     None if level is None else torch.cat([level, level]))  # fmt: skip
                 pc, pu = both.chunk(2)
                 pred = pu + guidance * (pc - pu)
+                if root_guidance is not None and root_guidance != guidance:
+                    pred = pred + (root_guidance - guidance) * self._root_path_shift(pc, pu)
             if i == steps - 1:
                 return pred
             x = x + (pred - x) / (steps - i)  # dt / (1 - t) with dt = 1 / steps, t = i / steps
         return x
+
+    def _root_path_shift(self, pc: torch.Tensor, pu: torch.Tensor) -> torch.Tensor:
+        """(B, T, D) normalised: every joint moved by the root's difference between the two
+        predictions, so that adding w times it guides the path by w more and leaves the pose about
+        the root as it was. Classifier-free guidance extrapolates the whole body's displacement: a
+        walker guided by 2 covers twice a real walker's ground (docs/experiments.md, MotionFlow item 19)."""
+        r, J = self.root, self.num_joints
+        d = ((pc - pu) * self.std).unflatten(-1, (J, 3))[:, :, r : r + 1].expand(-1, -1, J, -1)
+        return d.flatten(-2) / self.std
 
     def _own_lengths(self, action: torch.Tensor, u: torch.Tensor, length: int) -> torch.Tensor:
         """Each motion's own length (B,), drawn by u from its action's training clip lengths, at most `length`."""
@@ -510,8 +531,8 @@ class MotionFlow(MotionGenerator):
         seen = counts.sum(1) > 0  # an action without training clips moves to the last frame
         return torch.where(seen, drawn.clamp(max=length), length)
 
-    def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, context, ends,
-                blend, floor, temperature):  # fmt: skip
+    def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, root_guidance,
+                context, ends, blend, floor, temperature):  # fmt: skip
         B, D, L = len(action), self.pose_dim, length
         dev = self.mean.device
         noise = noise or self.make_noise(B, L, generator)
@@ -519,7 +540,7 @@ class MotionFlow(MotionGenerator):
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, frames), not {(B, L)}")
         eps = noise["eps"].to(dev) * temperature
         cond = self._cond(action.to(dev), action_weights)
-        uncond = None if guidance == 1 else self.action.weight[-1].expand(B, -1)
+        uncond = None if guidance == 1 and root_guidance in (None, 1) else self.action.weight[-1].expand(B, -1)
         frames = None
         if ends == "data" and L <= self.window:
             frames = self._own_lengths(action.to(dev), noise["u"].to(dev), L)
@@ -537,7 +558,8 @@ class MotionFlow(MotionGenerator):
                 known[:, :c], origin = self._as_known(out[:, n - c : n], base if floor == "motion" else None)
             base = origin if first else base
             known_mask = (torch.arange(w, device=dev) < c)[None].expand(B, -1)
-            x = self._flow(eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames, steps, guidance)
+            x = self._flow(eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames, steps, guidance,
+                           root_guidance)  # fmt: skip
             new = self.denormalize(x[:, c:]) + origin
             out[:, n : n + w - c] = ease_onto(out[:, :n], new, blend) if c and blend else new
             n += w - c
