@@ -143,6 +143,28 @@ def test_guidance_and_steps_change_the_sample_and_are_checked():
             m.sample(a, 8, seed=0, **{opt: bad})
 
 
+def test_root_guidance_guides_the_path_apart_from_the_pose():
+    """root_guidance w_r: the pose about the root is the one guided by `guidance`, and the root's
+    path is the one guided by w_r (one step: with more, each step starts where the last one's mix
+    landed); equal to guidance, nothing changes."""
+    m = _live(_model())
+    m.mean.normal_(0, 0.1)  # statistics that are not the identity, so normalisation is exercised
+    m.std.uniform_(0.5, 2.0)
+    a, r = torch.tensor([0, 1]), m.root
+
+    def parts(x):
+        return x[:, :, r], x - x[:, :, r : r + 1]
+
+    g2, g1 = m.sample(a, 8, seed=0, steps=1, guidance=2.0), m.sample(a, 8, seed=0, steps=1, guidance=1.0)
+    assert torch.equal(g2, m.sample(a, 8, seed=0, steps=1, guidance=2.0, root_guidance=2.0))
+    mixed = m.sample(a, 8, seed=0, steps=1, guidance=2.0, root_guidance=1.0)
+    assert torch.allclose(parts(mixed)[1], parts(g2)[1], atol=1e-5)  # the pose as guided by 2
+    assert torch.allclose(parts(mixed)[0], parts(g1)[0], atol=1e-5)  # the path as guided by 1
+    assert not torch.allclose(parts(mixed)[0], parts(g2)[0], atol=1e-3)
+    with pytest.raises(MotionGenError, match="root_guidance"):
+        m.sample(a, 8, seed=0, root_guidance=-1.0)
+
+
 def test_blends_of_actions():
     m = _live(_model())
     w = torch.tensor([[1.0, 0.0, 0.0], [0.5, 0.5, 0.0]])
@@ -228,6 +250,10 @@ def test_distillation_trains_one_unguided_step_towards_the_teachers_guided_steps
     student.load_state_dict(teacher.state_dict())
     terms = student.train()(_batch())
     assert set(terms) == {"distill_recon", "distill_velocity"}
+    student.config.teacher_root_guidance = 1.0  # the teacher's path guided apart from its pose: another target
+    other_terms = student(_batch())  # the same random draws: _batch() seeds torch
+    assert not torch.allclose(other_terms["distill_recon"], terms["distill_recon"])
+    student.config.teacher_root_guidance = None
     assert not any(k.startswith("_teacher") for k in student.state_dict())
     step = SupervisedStep(student, student, TrainConfig(lr=3e-3, steps=60))
     batch = _batch()
