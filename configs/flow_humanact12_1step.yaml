@@ -4,8 +4,7 @@
 # where the teacher's guided steps land from the same noise (docs/experiments.md, MotionFlow
 # item 9); then the same distillation with half the known-prefix windows knowing the student's
 # own last frames instead of the data's, as a long motion's later windows do (item 11); then those
-# own frames taken from the tail of up to four windows chained as sampling chains them (item 12);
-# then with the teacher's root path guided apart from its pose (item 19). One
+# own frames taken from the tail of up to four windows chained as sampling chains them (item 12). One
 # command, after the teacher exists (shipped, or trained by configs/flow_humanact12.yaml):
 #   motiongen train --config configs/flow_humanact12_1step.yaml
 # (Since 6dcb295 phases 2 and 3 make own-tail windows only for the windows that use them, which
@@ -33,9 +32,4 @@ phases:
     # context 4: a sampling default (later windows know the last 4 frames), chosen after training by
     # docs/experiments.md MotionFlow items 16-17 (1,200-frame FID averaged 0.467 / 0.231 / 0.213 at 20 / 8 / 4)
     model: {own_tails: 0.5, own_tails_depth: 4, context: 4}
-    train: {steps: 1000, lr: 1.0e-4, eval_every: 0}
-  - name: path  # 11.0 min; the shipped weights (item 19: it started from phase 3's shipped float16 file)
-    # the teacher's root path guided by 1, its pose about the root by 2: a walker guided by 2 covered
-    # twice a real walker's ground (60-frame FID 0.084 / 0.063 / 0.100 against 0.086 / 0.089 / 0.135)
-    model: {own_tails: 0.5, own_tails_depth: 4, context: 4, teacher_root_guidance: 1.0}
     train: {steps: 1000, lr: 1.0e-4, eval_every: 0}
