@@ -39,6 +39,7 @@ def main() -> None:
     ap.add_argument("--name", default="video_weizmann")
     ap.add_argument("--split", default="test", help="whose clips: test (the held-out persons) or val-fold0/val-fold1")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--mirror-average", action="store_true", help="the model's frames made with test-time mirroring")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     model, meta = load_checkpoint(args.checkpoint)
@@ -53,8 +54,9 @@ def main() -> None:
     train = load_dataset(root, "video", split=VideoDataset.trained_on(args.split))
     t = time.perf_counter()
     res = evaluate_video(model, test, train, action_net, identity_net, persons, args.start, args.frames,
-                         read_poses=not args.no_poses)  # fmt: skip
+                         read_poses=not args.no_poses, mirror_average=args.mirror_average)  # fmt: skip
     figures = {"checkpoint": str(args.checkpoint), "model": meta["run"]["model"], "step": meta.get("step"),
+               "mirror_average": args.mirror_average,
                "action_net": args.action_net, "identity_net": args.identity_net,
                "split": args.split, "held_out_clips": res["clips"], "reference_frame": args.start, "frames": args.frames,
                "table_mean_and_95_interval_over_clips": res["rows"],

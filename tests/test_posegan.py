@@ -160,6 +160,33 @@ def test_warp_generator_starts_as_the_copied_reference():
     assert (out - ref).abs().max() < 0.05
 
 
+def test_mirror_average_is_the_mean_of_both_sides_and_exactly_mirror_symmetric():
+    """render_frames with `mirror_average`: the mean of the plain frames and the mirrored case's
+    frames mirrored back (to a rounding step), and mirroring every input mirrors the output bit for
+    bit; without the skeleton's left/right pairs it is refused."""
+    from motiongen.skeleton import mirror_pose
+
+    torch.manual_seed(0)
+    cfg = PoseGANConfig(filters=4, blocks=1, disc_filters=4, generator="warp", stem_kernel=3)
+    m = PoseGAN(cfg, MP.bones, 0, MP.mirror_permutation).eval()
+    for p in m.generator.parameters():  # a generator that does not just copy the reference
+        torch.nn.init.normal_(p, std=0.1)
+    rng = np.random.default_rng(0)
+    ref = rng.integers(0, 256, (64, 64, 3), dtype=np.uint8)
+    ref_pose, poses = rng.uniform(8, 56, (15, 2)), rng.uniform(8, 56, (5, 15, 2))
+    perm = MP.mirror_permutation
+    both = m.render_frames(ref, ref_pose, poses, mirror_average=True)
+    plain = m.render_frames(ref, ref_pose, poses).astype(float)
+    flipped = m.render_frames(ref[:, ::-1], mirror_pose(ref_pose, perm, 64), mirror_pose(poses, perm, 64))[:, :, ::-1]
+    assert np.abs(both - (plain + flipped) / 2).max() <= 1.0
+    assert np.abs(both - plain).max() > 2  # the two sides differ
+    other = m.render_frames(ref[:, ::-1], mirror_pose(ref_pose, perm, 64), mirror_pose(poses, perm, 64),
+                            mirror_average=True)  # fmt: skip
+    assert np.array_equal(other, both[:, :, ::-1])
+    with pytest.raises(MotionGenError, match="mirror_average"):
+        PoseGAN(cfg, MP.bones).eval().render_frames(ref, ref_pose, poses, mirror_average=True)
+
+
 def test_background_plate_removes_the_person_and_keeps_the_background():
     """`fill_holes` keeps known pixels and fills a hole in a smooth image with nearby values; the
     plate of a frame with a bright figure along its pose on a plain ramp is the ramp again; a

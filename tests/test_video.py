@@ -187,3 +187,30 @@ def test_poses_of_a_real_clip_are_cached_and_survive_a_larger_noisy_canvas(real_
     ok = z["detected"][0] & zb["detected"][0]
     err = np.linalg.norm(b[ok, :, :2] - [50, 30] - mf.motion[0][ok, :, :2], axis=-1)
     assert ok.mean() > 0.9 and np.median(err) < 1.5, np.median(err)
+
+
+@pytest.mark.realdata
+@needs_mp
+def test_the_video_command_makes_a_held_out_person_move(real_data, tmp_path, capsys):
+    """`motiongen video` end to end with the shipped models: a held-out person's frame, 3x larger
+    on a noisy canvas, is found, cropped and driven by the GPDM; the video, GIF and poses file are
+    written; with `--mirror-average` the frames differ from the plain ones, and the person moves."""
+    f, _ = read_frames(real_data / "weizmann" / "wave1_18.png")  # p02: a held-out person
+    rng = np.random.default_rng(0)
+    big = (0.5 * rng.integers(0, 255, (240, 300, 3)) + 50).astype(np.uint8)
+    big[20:212, 50:242] = f[10].repeat(3, 0).repeat(3, 1)
+    iio.imwrite(tmp_path / "person.png", big)
+    outs = {}
+    for name, extra in (("plain", []), ("avg", ["--mirror-average"])):
+        out = tmp_path / f"{name}.mp4"
+        argv = ["video", "--image", str(tmp_path / "person.png"), "--action", "wave1", "--length", "12",
+                "--out", str(out), *extra]  # fmt: skip
+        assert main(argv + (["--gif", str(tmp_path / "v.gif")] if name == "plain" else [])) == 0
+        log = capsys.readouterr().out
+        assert "person" in log.lower() and out.exists()
+        outs[name] = read_frames(out)[0]
+    assert (tmp_path / "v.gif").exists() and load_motions(tmp_path / "plain_poses.npz").motion.shape[1] == 12
+    plain, avg = outs["plain"].astype(float), outs["avg"].astype(float)
+    assert plain.shape == avg.shape and len(plain) == 12
+    assert np.abs(plain - avg).mean() > 0.1  # the averaged frames are another video
+    assert np.abs(np.diff(plain, axis=0)).mean() > 0.5  # the person moves from frame to frame

@@ -94,10 +94,12 @@ def make_video(
     motion: str | Path | None = None,
     video_checkpoint: str = "video_weizmann",
     motion_checkpoint: str = "gpdm_weizmann",
+    mirror_average: bool = False,
 ) -> Video:
     """The person in `image` acting `action` for `length` frames (default 60; poses from the motion
     checkpoint's GPDM, started at their pose), or following a poses file or a 3D motion file
-    instead (its first `length` frames; default: all)."""
+    instead (its first `length` frames; default: all). `mirror_average`: each frame also made
+    mirrored and the two averaged (`PoseGAN.render_frames`; twice the work)."""
     from motiongen.data import load_motions
     from motiongen.models.registry import load_checkpoint
 
@@ -140,7 +142,7 @@ def make_video(
         drive = gen.sample_labels(label, length or 60, seed, initial_pose=start)[0] + ref_pose[:1]
     else:
         drive = fit_to(drive[:length] if length else drive, ref_pose)
-    frames = gan.render_frames(ref, ref_pose, drive.astype(np.float32))
+    frames = gan.render_frames(ref, ref_pose, drive.astype(np.float32), mirror_average=mirror_average)
     return Video(frames, drive.astype(np.float32), ref, crop, source)
 
 

@@ -85,7 +85,7 @@ def cmd_video(args: argparse.Namespace) -> None:
     plan.file(args.gif, "GIF")
     plan.file(poses_out, "poses file", named=False)
     v = make_video(args.image, args.action, args.length, args.seed, args.poses, args.motion, args.checkpoint,
-                   args.motion_checkpoint)  # fmt: skip
+                   args.motion_checkpoint, args.mirror_average)  # fmt: skip
     print(f"{args.image}: {v.crop.describe()}; poses from {v.source}")
     frames = side_by_side(v).repeat(4, 1).repeat(4, 2)  # 64x64 is small on a screen: 4x, nearest
     fps = 25.0
@@ -123,7 +123,8 @@ def cmd_video_evaluate(args: argparse.Namespace) -> None:
     persons = nets["identity"][1].get("data", {}).get("persons")
     ds = load_video_dataset(data_path(args.data, "weizmann")).with_poses(progress=False)
     res = evaluate_video(model.eval(), ds.split("test"), ds.split("train"), nets["action"][0], nets["identity"][0],
-                         persons, start=10, frames=args.frames, read_poses=not args.no_poses)  # fmt: skip
+                         persons, start=10, frames=args.frames, read_poses=not args.no_poses,
+                         mirror_average=args.mirror_average)  # fmt: skip
     table = format_video_table(res["rows"])
     print(f"{args.checkpoint} on {len(res['clips'])} held-out clips (reference: the 10th frame, {args.frames} frames "
           "made from the real poses; mean ± 95% interval over clips)\n" + table)  # fmt: skip
@@ -154,6 +155,8 @@ def add_parsers(sub) -> None:
     vp0.add_argument("--gif", help="also a GIF of it")
     vp0.add_argument("--checkpoint", default="video_weizmann", help="the video model")
     vp0.add_argument("--motion-checkpoint", default="gpdm_weizmann", help="the 2D motion model (for --action)")
+    vp0.add_argument("--mirror-average", action="store_true",
+                     help="also make each frame mirrored and average the two: better images, half the speed")  # fmt: skip
     vp0.set_defaults(func=cmd_video)
     vid = vp0.add_subparsers(dest="video_command", required=False)
     vp = vid.add_parser("poses", help="read the 2D poses (MediaPipe, offline) of a video, frames folder or image")
@@ -175,5 +178,6 @@ def add_parsers(sub) -> None:
     ve.add_argument("--action-net", default="videoaction_weizmann", help="the video action classifier ('' for none)")
     ve.add_argument("--identity-net", default="posenet_weizmann_all", help="a posenet over every person ('' for none)")
     ve.add_argument("--no-poses", action="store_true", help="skip MediaPipe's pose error (the slowest part)")
+    ve.add_argument("--mirror-average", action="store_true", help="the model's frames made with test-time mirroring")
     ve.add_argument("--out", help="OUT.json and OUT.md: the table and the per-clip values")
     ve.set_defaults(func=cmd_video_evaluate)

@@ -105,12 +105,13 @@ def _bootstrap_interval(fn, groups: list, reps: int = 200, seed: int = 0) -> tup
 
 
 def evaluate_video(model, test, train, action_net=None, identity_net=None, identity_persons: list[str] | None = None,
-                   start: int = 10, frames: int = 30, read_poses: bool = True) -> dict:  # fmt: skip
+                   start: int = 10, frames: int = 30, read_poses: bool = True,
+                   mirror_average: bool = False) -> dict:  # fmt: skip
     """The table: {"rows": {row: {metric: [mean, 95% interval]}}, "paired_against_copy": {row: {metric:
     [mean, interval] of the per-clip difference from the copied reference}}, "clips", "samples", "per_clip",
     "pose_by_clip": {row: {clip: [median pose error px or None where no pose is found, share found]}}}. A
     row's pose error is the mean over the clips where MediaPipe finds a person at all, so read it
-    beside its share found."""
+    beside its share found. `mirror_average`: the model's frames made with test-time mirroring."""
     near = NearestFrame(train)
     per: dict[str, dict[str, list]] = {r: {} for r in ROWS}
     feats: dict[str, list] = {r: [] for r in ROWS}
@@ -118,7 +119,7 @@ def evaluate_video(model, test, train, action_net=None, identity_net=None, ident
     samples, all_cases = {}, cases(test, start, frames)
     errors: dict[str, list] = {r: [] for r in ROWS}  # per clip, per frame; NaN where no person is found
     for case in all_cases:
-        made = {"generated": model.render_frames(case.ref, case.ref_pose, case.poses),
+        made = {"generated": model.render_frames(case.ref, case.ref_pose, case.poses, mirror_average=mirror_average),
                 "copy": np.repeat(case.ref[None], len(case.poses), 0), "nearest": near(case.poses), "real": case.real}  # fmt: skip
         samples[case.name] = made
         for row, x in made.items():

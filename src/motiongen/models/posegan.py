@@ -199,9 +199,11 @@ class PoseGAN(nn.Module):
         from motiongen.skeleton import Skeleton
 
         check_frame_size("posegan", cfg.image_size, facts)
-        return cls(cfg, Skeleton.from_dict(facts["skeleton"]).bones, len(facts.get("persons", [])))
+        sk = Skeleton.from_dict(facts["skeleton"])
+        return cls(cfg, sk.bones, len(facts.get("persons", [])), sk.mirror_permutation)
 
-    def __init__(self, cfg: PoseGANConfig, bones: list[tuple[int, int]], num_persons: int = 0):
+    def __init__(self, cfg: PoseGANConfig, bones: list[tuple[int, int]], num_persons: int = 0,
+                 mirror: list[int] | None = None):  # fmt: skip
         super().__init__()
         if cfg.filters < 1 or cfg.blocks < 0 or cfg.image_size % 4 or cfg.stem_kernel < 1 or cfg.stem_kernel % 2 == 0:
             raise MotionGenError("posegan: filters >= 1, blocks >= 0, an odd stem_kernel and an image size "
@@ -212,6 +214,7 @@ class PoseGAN(nn.Module):
         if cfg.learned_plate < 0 or (cfg.learned_plate > 0 and (cfg.generator != "warp" or cfg.plate)):
             raise MotionGenError("posegan: learned_plate needs generator: warp, plate: false and a weight >= 0")
         self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
+        self.mirror = mirror  # joint j of a mirrored frame is joint mirror[j] of the frame (None: unknown)
         self.num_joints = max(max(b) for b in self.bones) + 1
         maps = self.num_joints + len(self.bones)
         cin = 3 + maps * (2 if cfg.ref_pose else 1)
@@ -366,17 +369,39 @@ class PoseGAN(nn.Module):
         return mask * warped + (1 - mask) * residual, plate
 
     @torch.inference_mode()
-    def render_frames(self, ref: np.ndarray, ref_pose: np.ndarray, poses: np.ndarray, batch: int = 64) -> np.ndarray:
+    def render_frames(self, ref: np.ndarray, ref_pose: np.ndarray, poses: np.ndarray, batch: int = 64,
+                      mirror_average: bool = False) -> np.ndarray:  # fmt: skip
         """A video: frames (n, H, W, 3) uint8 of the person in one image `ref` (H, W, 3) uint8,
-        whose pose is `ref_pose` (J, 2), in each of `poses` (n, J, 2), in batches of `batch`."""
-        from motiongen.data.video import frames_to_tensor, tensor_to_frames
+        whose pose is `ref_pose` (J, 2), in each of `poses` (n, J, 2), in batches of `batch`.
 
-        r, rp = frames_to_tensor(ref[None]), torch.tensor(ref_pose[None, :, :2], dtype=torch.float32)
+        With `mirror_average` (test-time augmentation, beyond the paper), each frame is also made
+        from the mirrored image and poses, mirrored back, and the two are averaged: twice the work,
+        and the result is exactly mirror-symmetric in its inputs (docs/video.md, run 14)."""
+        from motiongen.data.video import tensor_to_frames
+
+        if mirror_average:
+            if self.mirror is None:
+                raise MotionGenError("posegan: mirror_average needs the skeleton's left and right joints")
+            from motiongen.skeleton import mirror_pose
+
+            W = ref.shape[1]
+            plain = self._frames(ref, ref_pose, poses, batch)
+            flipped = self._frames(ref[:, ::-1], mirror_pose(np.asarray(ref_pose)[:, :2], self.mirror, W),
+                                   mirror_pose(np.asarray(poses)[:, :, :2], self.mirror, W), batch)  # fmt: skip
+            return tensor_to_frames((plain + flipped.flip(-1)) / 2)
+        return tensor_to_frames(self._frames(ref, ref_pose, poses, batch))
+
+    def _frames(self, ref: np.ndarray, ref_pose: np.ndarray, poses: np.ndarray, batch: int) -> torch.Tensor:
+        """`render_frames`' frames as one tensor (n, 3, H, W) in [-1, 1]."""
+        from motiongen.data.video import frames_to_tensor
+
+        r = frames_to_tensor(np.ascontiguousarray(ref)[None])
+        rp = torch.tensor(np.asarray(ref_pose)[None, :, :2], dtype=torch.float32)
         out = []
         for i in range(0, len(poses), batch):
             p = torch.tensor(poses[i : i + batch, :, :2], dtype=torch.float32)
-            out.append(tensor_to_frames(self.render(r.expand(len(p), -1, -1, -1), p, rp.expand(len(p), -1, -1))))
-        return np.concatenate(out)
+            out.append(self.render(r.expand(len(p), -1, -1, -1), p, rp.expand(len(p), -1, -1)))
+        return torch.cat(out)
 
     def generate(self, batch: dict) -> torch.Tensor:
         frame, plate = self._render(batch["ref"], batch["pose"], batch.get("ref_pose"))
