@@ -2,7 +2,8 @@
 paper's size (64 filters, 9 blocks, 7x7 first layer), the issue's lighter reference (32 / 6), the
 first shipped one (16 / 4, 7x7), the shipped one (warp, 16 / 4, 3x3) and the same with run 9's
 background plate, each rendering 30 frames
-of one reference image per call (one clip, as `motiongen video` does), best of `--repeat`.
+of one reference image per call (one clip, as `motiongen video` does), best of `--repeat`; then the
+shipped size through `render_frames`, plain and with run 14's test-time mirroring.
 Writes bench/results/video_speed.json.
 
     python bench/video_speed.py [--threads 2]
@@ -59,6 +60,20 @@ def main() -> None:
             call()
             best = min(best, time.perf_counter() - t)
         rows[name] = {"frames_per_s": round(args.frames / best, 1), "generator_params_M": round(params / 1e6, 3)}
+        print(name, rows[name])
+    # the shipped size through render_frames (uint8 in and out, as `motiongen video`), plain and with
+    # run 14's test-time mirroring (each frame made twice)
+    sk = builtin_skeleton("mediapipe15")
+    m = PoseGAN(PoseGANConfig(**VARIANTS["shipped: warp 16 / 4, 3x3 stem"]), bones, 0, sk.mirror_permutation).eval()
+    img = ((ref[0].permute(1, 2, 0) + 1) * 127.5).round().byte().numpy()
+    for name, avg in (("shipped, render_frames", False), ("shipped, render_frames, mirror_average (run 14)", True)):
+        m.render_frames(img, pose[0].numpy(), pose.numpy(), mirror_average=avg)
+        best = float("inf")
+        for _ in range(args.repeat):
+            t = time.perf_counter()
+            m.render_frames(img, pose[0].numpy(), pose.numpy(), mirror_average=avg)
+            best = min(best, time.perf_counter() - t)
+        rows[name] = {"frames_per_s": round(args.frames / best, 1)}
         print(name, rows[name])
     write("video_speed", {"frames_per_call": args.frames, "image_size": 64, "rows": rows,
                           "note": "weights untrained (speed does not depend on them); the pose maps' drawing included"})  # fmt: skip
