@@ -129,6 +129,38 @@ def test_chained_windows_run_on_into_clips_of_the_same_action():
     assert (~plain["mask"][short]).any()
 
 
+def test_inner_starts_begin_windows_inside_short_clips_and_mask_past_their_end():
+    """With inner_starts 1 every window starts at some frame of its clip (short clips too), at
+    least INNER_MIN_FRAMES before its end, root-offset there, its mask the clip's frames left; at 0
+    the batches are the ones drawn without the option; without pad_mask it is refused."""
+    from motiongen.data.batching import INNER_MIN_FRAMES, WindowBatcher
+    from motiongen.data.transforms import root_offset
+
+    sk = get_skeleton("smpl24")
+    clips = [random_motion("smpl24", T, seed=i) for i, T in enumerate([12, 30, 50])]
+    actions = np.array([0, 1, 2])
+    b = WindowBatcher(clips, actions, sk, 20, 1.0, 0.0, seed=0, pad_mask=True, inner_starts=1.0)(0, 64)
+    x, a, mask = b["motion"].numpy(), b["action"].numpy(), b["mask"].numpy()
+    starts = []
+    for w, i, m in zip(x, a, mask):
+        own = int(m.sum())
+        assert m[:own].all() and own >= INNER_MIN_FRAMES
+        found = [
+            s
+            for s in range(len(clips[i]) - own + 1)
+            if np.allclose(root_offset(clips[i][s : s + own], sk.root), w[:own], atol=1e-5)
+        ]
+        assert found, "the window is a stretch of its clip"
+        assert own == min(20, len(clips[i]) - found[0])
+        starts.append((i, found[0]))
+    assert any(s > 0 for i, s in starts if i == 0)  # the 12-frame clip starts inside itself too
+    plain = WindowBatcher(clips, actions, sk, 20, 1.0, 0.0, seed=0, pad_mask=True)(3, 16)
+    zero = WindowBatcher(clips, actions, sk, 20, 1.0, 0.0, seed=0, pad_mask=True, inner_starts=0.0)(3, 16)
+    assert all(np.array_equal(plain[k].numpy(), zero[k].numpy()) for k in plain)
+    with pytest.raises(MotionGenError, match="inner_starts"):
+        WindowBatcher(clips, actions, sk, 20, 1.0, 0.0, seed=0, inner_starts=0.5)
+
+
 def test_mirror_is_an_involution_and_swaps_sides():
     sk = get_skeleton("smpl24")
     x = random_motion("smpl24", 5, 0)

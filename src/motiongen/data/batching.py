@@ -7,6 +7,7 @@ import numpy as np
 import torch
 
 from motiongen.data.transforms import crop_or_pad, mirror, root_offset
+from motiongen.errors import MotionGenError
 from motiongen.skeleton import Skeleton
 
 CHAIN_CANDIDATES = 4  # a chained clip goes on into one of this many same-action clips: those whose start is nearest
@@ -42,6 +43,9 @@ def blend_into(a: np.ndarray, b: np.ndarray, frames: int, root: int, up: np.ndar
     return np.concatenate([body + level, b + shift], axis=0)
 
 
+INNER_MIN_FRAMES = 8  # an inner start leaves at least this many of its clip's frames (two tokens)
+
+
 class WindowBatcher:
     """Random windows of `length` frames (padded if shorter), root-offset, optionally mirrored.
 
@@ -49,6 +53,11 @@ class WindowBatcher:
     (seed, step), so a resumed run gets the batches an uninterrupted one would, and under torchrun
     each process takes its slice of the same global batch: {"motion": (B, L, J, 3), "action": (B,)},
     and with `pad_mask` also "mask" (B, L) bool, True on the clip's own frames.
+
+    With `inner_starts` p, a share p of the windows start at a random frame of their clip, up to
+    INNER_MIN_FRAMES before its end (a short clip included, which otherwise always starts at its
+    first frame), padded and masked after it: windows that start seated or mid-step, as a long
+    motion's later windows do (docs/experiments.md, MotionFlow item 22). Needs `pad_mask`.
 
     With `chain_clips` a window that runs past its clip's end is not padded: it goes on into a clip
     of the same action (one of the CHAIN_CANDIDATES whose start is nearest, `chain_successors`)
@@ -59,13 +68,17 @@ class WindowBatcher:
     def __init__(
         self, clips: list[np.ndarray], actions: np.ndarray, skeleton: Skeleton, length: int, scale: float,
         mirror_prob: float, seed: int, device: str = "cpu", pad_mask: bool = False, chain_clips: bool = False,
-        chain_blend: int = 8,
+        chain_blend: int = 8, inner_starts: float = 0.0,
     ):  # fmt: skip
         self.clips = [c * scale for c in clips]
         self.actions = actions
         self.skeleton, self.length, self.mirror_prob = skeleton, length, mirror_prob
         self.seed, self.device, self.pad_mask = seed, device, pad_mask
         self.chain_blend = chain_blend
+        if not 0 <= inner_starts <= 1 or (inner_starts and (not pad_mask or chain_clips)):
+            raise MotionGenError(f"data.inner_starts must be in 0..1, with pad_mask and without chain_clips "
+                                 f"(got {inner_starts})")  # fmt: skip
+        self.inner_starts = inner_starts
         self.successors = chain_successors(self.clips, actions, skeleton.root) if chain_clips else None
         self.up = np.asarray(skeleton.up, dtype=np.float64)
 
@@ -82,9 +95,16 @@ class WindowBatcher:
     def __call__(self, step: int, batch_size: int, rank: int = 0, world: int = 1) -> dict[str, torch.Tensor]:
         rng = np.random.default_rng([self.seed, step])
         index = rng.integers(0, len(self.clips), batch_size)
-        windows = []
+        windows, own = [], []
         for i in index:
-            w = self.chained_window(i, rng) if self.successors else crop_or_pad(self.clips[i], self.length, rng)
+            clip = self.clips[i]
+            if self.inner_starts and rng.random() < self.inner_starts:  # drawn only when on: old runs replay
+                start = int(rng.integers(0, max(len(clip) - INNER_MIN_FRAMES, 0) + 1))
+                clip = clip[start:]
+                w = crop_or_pad(clip[: self.length], self.length, rng)
+            else:
+                w = self.chained_window(i, rng) if self.successors else crop_or_pad(clip, self.length, rng)
+            own.append(self.length if self.successors else len(clip))
             w = root_offset(w, self.skeleton.root)
             if self.mirror_prob and rng.random() < self.mirror_prob:
                 w = mirror(w, self.skeleton)
@@ -93,7 +113,6 @@ class WindowBatcher:
         motion = torch.as_tensor(np.stack(windows[lo:hi]), dtype=torch.float32, device=self.device)
         batch = {"motion": motion, "action": torch.as_tensor(self.actions[index[lo:hi]], device=self.device)}
         if self.pad_mask:  # which frames are the clip's own, not padding that repeats its last pose
-            own = [self.length if self.successors else len(self.clips[i]) for i in index[lo:hi]]
-            real = np.minimum(own, self.length)
+            real = np.minimum(own[lo:hi], self.length)
             batch["mask"] = torch.as_tensor(np.arange(self.length)[None] < real[:, None], device=self.device)
         return batch

@@ -78,12 +78,12 @@ class MotionDataset:
         }
 
     def batcher(self, length: int, scale: float, mirror: bool, seed: int, device: str = "cpu", pad_mask: bool = False,
-                chain_clips: bool = False, chain_blend: int = 8):  # fmt: skip
+                chain_clips: bool = False, chain_blend: int = 8, inner_starts: float = 0.0):  # fmt: skip
         """The training batches: random windows of `length` frames (`data.batching.WindowBatcher`)."""
         from motiongen.data.batching import WindowBatcher
 
         return WindowBatcher(self.clips, self.actions, self.skeleton, length, scale, 0.5 if mirror else 0.0,
-                             seed, device, pad_mask, chain_clips, chain_blend)  # fmt: skip
+                             seed, device, pad_mask, chain_clips, chain_blend, inner_starts)  # fmt: skip
 
     def class_counts(self) -> np.ndarray:
         return np.bincount(self.actions, minlength=self.num_classes)

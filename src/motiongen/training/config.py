@@ -26,6 +26,7 @@ class DataConfig:
     mirror: bool = False  # left/right mirroring as augmentation
     pad_mask: bool = False  # batches carry a mask of each window's real frames (padding repeats the last pose)
     chain_clips: bool = False  # a window past its clip's end goes on into a same-action clip, not padding
+    inner_starts: float = 0.0  # share of windows starting at a random frame of their clip (with pad_mask)
     chain_blend: int = 8  # frames interpolated between chained clips
     split: str = "all"  # a video dataset's persons' split: train, test, all, or a fold (data/video.py SPLITS)
 
@@ -127,6 +128,7 @@ def check_run_config(cfg: RunConfig) -> None:
         ("data.length", d.length, 1 <= d.length <= MAX_LENGTH),
         ("data.scale", d.scale, math.isfinite(d.scale) and d.scale > 0),
         ("data.chain_blend", d.chain_blend, 0 <= d.chain_blend <= MAX_LENGTH),
+        ("data.inner_starts", d.inner_starts, 0 <= d.inner_starts <= 1),
     ]:
         if not ok:
             raise MotionGenError(f"{key}={value} is out of range")

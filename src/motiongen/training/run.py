@@ -149,6 +149,8 @@ def train(
         clips["sequence"] = model.sequence
     if getattr(model, "wants_background", False):  # a video GAN's learned plate: each pair's clip median
         clips["background"] = True
+    if d.inner_starts:  # motion windows only (a video batcher takes no such option)
+        clips["inner_starts"] = d.inner_starts
     batcher = ds.batcher(d.length, d.scale, d.mirror, cfg.train.seed, device, d.pad_mask, d.chain_clips, d.chain_blend,
                          **clips)  # fmt: skip
     if not dist.is_initialized() or dist.get_rank() == 0:
