@@ -12,10 +12,9 @@ Writes bench/results/video_speed.json.
 from __future__ import annotations
 
 import argparse
-import time
 
 import torch
-from common import write
+from common import timed, write
 
 from motiongen.models.posegan import PoseGAN, PoseGANConfig
 from motiongen.skeleton import builtin_skeleton
@@ -54,11 +53,7 @@ def main() -> None:
                 m.render(ref.expand(args.frames, -1, -1, -1), pose, pose[:1].expand(args.frames, -1, -1))
 
         call()
-        best = float("inf")
-        for _ in range(args.repeat):
-            t = time.perf_counter()
-            call()
-            best = min(best, time.perf_counter() - t)
+        best = timed(call, args.repeat)
         rows[name] = {"frames_per_s": round(args.frames / best, 1), "generator_params_M": round(params / 1e6, 3)}
         print(name, rows[name])
     # the shipped size through render_frames (uint8 in and out, as `motiongen video`), plain and with
@@ -67,12 +62,12 @@ def main() -> None:
     m = PoseGAN(PoseGANConfig(**VARIANTS["shipped: warp 16 / 4, 3x3 stem"]), bones, 0, sk.mirror_permutation).eval()
     img = ((ref[0].permute(1, 2, 0) + 1) * 127.5).round().byte().numpy()
     for name, avg in (("shipped, render_frames", False), ("shipped, render_frames, mirror_average (run 14)", True)):
-        m.render_frames(img, pose[0].numpy(), pose.numpy(), mirror_average=avg)
-        best = float("inf")
-        for _ in range(args.repeat):
-            t = time.perf_counter()
+
+        def frames(avg=avg):
             m.render_frames(img, pose[0].numpy(), pose.numpy(), mirror_average=avg)
-            best = min(best, time.perf_counter() - t)
+
+        frames()
+        best = timed(frames, args.repeat)
         rows[name] = {"frames_per_s": round(args.frames / best, 1)}
         print(name, rows[name])
     write("video_speed", {"frames_per_call": args.frames, "image_size": 64, "rows": rows,

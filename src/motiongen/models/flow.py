@@ -122,6 +122,11 @@ def _check_guidance(v: float, name: str) -> None:
         raise MotionGenError(f"{name} must be a number in 0..20, not {v}")
 
 
+def _guided(guidance: float, root_guidance: float | None) -> bool:
+    """Whether sampling needs the unconditional prediction too: a guidance scale other than 1."""
+    return guidance != 1 or root_guidance not in (None, 1)
+
+
 def _check_blend(v: int, name: str) -> None:
     if not 0 <= v <= 1000:
         raise MotionGenError(f"{name} must be in 0..1000, not {v}")
@@ -409,7 +414,7 @@ class MotionFlow(MotionGenerator):
         eps = torch.randn_like(x)
         with torch.no_grad():
             g, gr = cfg.teacher_guidance, cfg.teacher_root_guidance
-            uncond = None if g == 1 and gr in (None, 1) else teacher.action.weight[-1].expand(B, -1)
+            uncond = teacher.action.weight[-1].expand(B, -1) if _guided(g, gr) else None
             target = teacher._flow(eps, teacher.action(action), uncond, x, known_mask, frames,
                                    cfg.teacher_steps, g, gr)  # fmt: skip
         pred = self._flow(eps, self.action(action), None, x, known_mask, frames, 1, 1.0)  # the student's one step
@@ -540,7 +545,7 @@ class MotionFlow(MotionGenerator):
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, frames), not {(B, L)}")
         eps = noise["eps"].to(dev) * temperature
         cond = self._cond(action.to(dev), action_weights)
-        uncond = None if guidance == 1 and root_guidance in (None, 1) else self.action.weight[-1].expand(B, -1)
+        uncond = self.action.weight[-1].expand(B, -1) if _guided(guidance, root_guidance) else None
         frames = None
         if ends == "data" and L <= self.window:
             frames = self._own_lengths(action.to(dev), noise["u"].to(dev), L)
