@@ -263,6 +263,48 @@ def test_distillation_trains_one_unguided_step_towards_the_teachers_guided_steps
     assert logs["loss"] < 0.7 * first
 
 
+def test_adversarial_distillation_steps_the_student_and_its_critic_apart(tmp_path):
+    """`adv_weight`: the student is trained by AdversarialStep against an action-conditioned
+    critic. The critic's step changes only the critic, the student's step only the student; the
+    critic learns to score real windows above the student's; the student's loss has the
+    distillation terms and the adversarial one; the critic ignores padding; and the option
+    without a teacher is refused."""
+    from motiongen.checkpoint import save_checkpoint
+    from motiongen.training.config import TrainConfig
+    from motiongen.training.steps import AdversarialStep
+
+    teacher = _live(_model(shortcut=True))
+    teacher(_batch())
+    meta = {"run": {"model": vars(teacher.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
+            "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
+    save_checkpoint(tmp_path / "teacher", teacher, meta)
+    student = _model(shortcut=True, teacher=str(tmp_path / "teacher"), teacher_steps=2, adv_weight=0.5)
+    assert student.train_step == "adversarial" and _model().train_step == "supervised"
+    fresh_critic = {k: v.clone() for k, v in student.critic.state_dict().items()}
+    student.load_state_dict({**teacher.state_dict(), **{f"critic.{k}": v for k, v in fresh_critic.items()}})
+    b = _batch()
+    x = student.normalize(b["motion"])
+    padded = x.clone()
+    padded[1, 9:] = 7.0
+    student.critic.eval()
+    assert torch.allclose(student.critic(x, b["mask"], b["action"]), student.critic(padded, b["mask"], b["action"]))
+    step = AdversarialStep(student, student, TrainConfig(lr=3e-3, steps=40))
+    before = {k: v.clone() for k, v in student.state_dict().items()}
+    logs = step.run(_batch())
+    assert {"d_real", "d_fake", "g_distill_recon", "g_distill_velocity", "g_adv"} <= set(logs)
+    after = student.state_dict()
+    moved = {k for k in before if not torch.equal(before[k], after[k])}
+    assert any(k.startswith("critic.") for k in moved) and any(not k.startswith("critic.") for k in moved)
+    gen = {id(p) for p in student.generator_parameters()}
+    assert gen.isdisjoint(id(p) for p in student.discriminator_parameters())
+    assert len(gen) + len(list(student.discriminator_parameters())) == len(list(student.parameters()))
+    for _ in range(39):
+        logs = step.run(_batch())
+    assert logs["d_gap"] > 0  # the critic tells real windows from the student's
+    with pytest.raises(MotionGenError, match="adv_weight"):
+        _model(adv_weight=0.1)
+
+
 def test_overlapping_tokens_as_matrix_products_are_the_convolutions():
     """The sampler's matrix-product form of the overlapping embedding and output equals the
     strided convolutions whose weights it holds, values and gradients."""
@@ -313,22 +355,24 @@ def test_own_tails_replace_only_known_frames_with_the_models_own_root_offset_tai
     m(_batch())  # statistics
     x = m.normalize(_batch()["motion"])
     known = torch.arange(16)[None] < torch.tensor([5, 0, 3, 8])[:, None]
-    got = m._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
+    got, data_known = m._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
+    assert data_known.tolist() == [False, True, False, False]  # only the window that knows nothing keeps the data's
     assert torch.equal(got[~known], x[~known]) and not torch.allclose(got[known], x[known])
     first = m.denormalize(got)[:, 0, m.root]
     assert torch.allclose(first[[0, 2, 3]], torch.zeros(3, 3), atol=1e-5)
     deep = _live(_model(own_tails=1.0, own_tails_depth=3))  # the tail of a chain of windows: still only known frames
     deep.load_state_dict(m.state_dict())
     torch.manual_seed(1)
-    chained = deep._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
+    chained, _ = deep._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
     assert torch.equal(chained[~known], x[~known])
     assert torch.allclose(deep.denormalize(chained)[[0, 2, 3], 0, m.root], torch.zeros(3, 3), atol=1e-5)
     half = _live(_model(own_tails=0.5))  # a share: the windows not picked keep the data's frames, all of them
     half.load_state_dict(m.state_dict())
     torch.manual_seed(3)
-    some = half._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
+    some, data_known = half._own_tails(x, torch.tensor([0, 1, 2, 0]), known)
     changed = (some != x).flatten(1).any(1)
     assert torch.equal(some[~known], x[~known]) and not changed[1]
+    assert torch.equal(changed, ~data_known)
     with pytest.raises(MotionGenError, match="own_tails_depth"):
         _model(own_tails_depth=0)
 

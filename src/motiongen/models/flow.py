@@ -49,6 +49,13 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   `own_tails`, some windows' known frames are the student's own output, as a long motion's
   later windows are (with `own_tails_depth` D, the tail of up to D windows chained as sampling
   chains them, so that the drift of a long motion's later windows is seen in training too).
+- **Adversarial distillation (`adv_weight`).** A student that only regresses onto its teacher
+  lands at best where the teacher does. With `adv_weight`, a small action-conditioned
+  discriminator (`MotionCritic`: 1-D convolutions over time with spectral norm, a projection of
+  the action, Miyato & Koyama 2018) learns to tell real training windows from the student's, and
+  the student is also trained to fool it (hinge loss), as ADD (Sauer et al. 2023) and DMD2 (Yin
+  et al. 2024) do for images: the distillation keeps the student near the teacher's map, the
+  discriminator pulls it toward the data. The model is then trained by `AdversarialStep`.
 - **Classifier-free guidance** (Ho & Salimans 2022; MDM): the action is dropped from a share
   `cond_drop` of training windows; `guidance` w > 1 samples x^_u + w (x^_c - x^_u) (twice the work).
 - **Where clips end** (`ends`): "full" moves for every frame asked for; "data" draws each motion's
@@ -100,6 +107,10 @@ class FlowConfig:
     teacher_root_guidance: float | None = None  # the teacher's guidance of the root's path; None: teacher_guidance
     own_tails: float = 0.0  # share of the known-prefix windows whose known frames are the student's own output
     own_tails_depth: int = 1  # the own tail is that of the d-th of d chained windows, d drawn from 1..this per batch
+    # adversarial distillation (ADD, Sauer et al. 2023): the student's one step is also judged by a
+    # discriminator of real windows, so it can move past its teacher toward the data
+    adv_weight: float = 0.0  # times the student's hinge loss against the discriminator (0: off)
+    disc_width: int = 128  # the discriminator's channels
     # sampling defaults (sample, evaluate, the API); training ignores them
     steps: int = 4
     guidance: float = 1.0
@@ -220,6 +231,34 @@ def ease_onto(known: torch.Tensor, new: torch.Tensor, frames: int) -> torch.Tens
     return new + offset[:, None] * h0[None, :, None, None] + slope[:, None] * h1[None, :, None, None]
 
 
+class MotionCritic(nn.Module):
+    """An action-conditioned discriminator of normalised windows (B, T, D) (adversarial
+    distillation): positions and velocities through strided 1-D convolutions with spectral norm,
+    a score per stretch of 4 frames (a PatchGAN over time) plus the projection of the action onto
+    its features, averaged over the stretches inside each window's own frames."""
+
+    def __init__(self, dim: int, num_classes: int, width: int):
+        super().__init__()
+        sn = nn.utils.parametrizations.spectral_norm
+        self.convs = nn.ModuleList([sn(nn.Conv1d(2 * dim + 1, width, 5, padding=2)),
+                                    sn(nn.Conv1d(width, width, 4, stride=2, padding=1)),
+                                    sn(nn.Conv1d(width, 2 * width, 4, stride=2, padding=1))])  # fmt: skip
+        self.score = sn(nn.Linear(2 * width, 1))
+        self.action = sn(nn.Embedding(num_classes, 2 * width))
+
+    def forward(self, x: torch.Tensor, own: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Scores (B,): higher for windows that look real for their action."""
+        m = own[..., None].to(x.dtype)
+        vel = F.pad(x.diff(dim=1), (0, 0, 1, 0)) * m * F.pad(m[:, 1:] * m[:, :-1], (0, 0, 1, 0))
+        h = torch.cat([x * m, vel, m], -1).transpose(1, 2)
+        for conv in self.convs:
+            h = F.leaky_relu(conv(h), 0.2)
+        h = h.transpose(1, 2)  # (B, T / 4, C)
+        s = self.score(h)[..., 0] + (h * self.action(action)[:, None]).sum(-1)
+        inside = F.avg_pool1d(m.transpose(1, 2), 4, 4, ceil_mode=True)[:, 0, : s.shape[1]] > 0.5
+        return (s * inside).sum(1) / inside.sum(1).clamp(min=1)
+
+
 @register_model("flow")
 class MotionFlow(MotionGenerator):
     config_class = FlowConfig
@@ -273,6 +312,8 @@ class MotionFlow(MotionGenerator):
             raise MotionGenError(f"model.max_prefix must be in 0..{window - 1}, not {cfg.max_prefix}")
         if not 1 <= cfg.own_tails_depth <= 16:
             raise MotionGenError(f"model.own_tails_depth must be in 1..16, not {cfg.own_tails_depth}")
+        if cfg.adv_weight and not cfg.teacher:
+            raise MotionGenError("model.adv_weight is a term of distillation: it needs model.teacher")
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
         self.window, self.root = window, skeleton.root
         self.register_buffer("up", torch.tensor(skeleton.up, dtype=torch.float32), persistent=False)
@@ -301,6 +342,9 @@ class MotionFlow(MotionGenerator):
         for m in (self.out_ada, self.out_conv if cfg.overlap else self.out):  # the output starts at zero
             nn.init.zeros_(m.weight)
             nn.init.zeros_(m.bias)
+        if cfg.adv_weight:  # trained by AdversarialStep: the student is the generator
+            self.critic = MotionCritic(D, num_classes, cfg.disc_width)
+            self.train_step = "adversarial"
 
     # ---- the network -----------------------------------------------------------------------------
     def denoise(self, xt, t, cond, known, known_mask, frames=None, level=None):
@@ -354,6 +398,13 @@ class MotionFlow(MotionGenerator):
     # ---- training --------------------------------------------------------------------------------
     def forward(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         """Loss terms for motion (B, T, J, 3) root-offset, action (B,), optional mask (B, T) of real frames."""
+        x, action, own, frames, t, xt, known_mask = self._training_window(batch)
+        if self.config.teacher:
+            return self._distill_loss(x, action, known_mask, frames, own)
+        return self._flow_loss(x, action, own, frames, t, xt, known_mask)
+
+    def _training_window(self, batch):
+        """The batch normalised, with its draws (flow time, noisy window, known prefix), in the recipes' order."""
         cfg = self.config
         motion, action = batch["motion"], batch["action"]
         B, T = motion.shape[:2]
@@ -379,8 +430,10 @@ class MotionFlow(MotionGenerator):
         )
         k = torch.where(torch.rand(B, device=x.device) < cfg.prefix_prob, torch.minimum(k, frames - 1), 0)
         known_mask = torch.arange(T, device=x.device)[None] < k[:, None]
-        if cfg.teacher:
-            return self._distill_loss(x, action, known_mask, frames, own)
+        return x, action, own, frames, t, xt, known_mask
+
+    def _flow_loss(self, x, action, own, frames, t, xt, known_mask):
+        cfg, B = self.config, len(x)
         drop = torch.rand(B, device=x.device) < cfg.cond_drop
         cond = self.action(torch.where(drop, self.num_classes, action))
         pred = self.denoise(xt, t, cond, x, known_mask, frames)
@@ -407,10 +460,17 @@ class MotionFlow(MotionGenerator):
     def _distill_loss(self, x, action, known_mask, frames, own):
         """One step (the coarsest level, no guidance) from noise eps against the teacher's guided
         `teacher_steps` from the same eps and known frames (x where known_mask)."""
+        pred, target, _ = self._distill(x, action, known_mask, frames)
+        return self._motion_loss(pred, target, (own & ~known_mask).to(x.dtype), own, "distill_")
+
+    def _distill(self, x, action, known_mask, frames):
+        """The student's one step, the teacher's target from the same noise, and which windows know
+        the data's frames (not the student's own tails)."""
         cfg, teacher = self.config, self.teacher()
         B = len(x)
+        data_known = torch.ones(B, dtype=torch.bool, device=x.device)
         if cfg.own_tails:
-            x = self._own_tails(x, action, known_mask)
+            x, data_known = self._own_tails(x, action, known_mask)
         eps = torch.randn_like(x)
         with torch.no_grad():
             g, gr = cfg.teacher_guidance, cfg.teacher_root_guidance
@@ -418,17 +478,51 @@ class MotionFlow(MotionGenerator):
             target = teacher._flow(eps, teacher.action(action), uncond, x, known_mask, frames,
                                    cfg.teacher_steps, g, gr)  # fmt: skip
         pred = self._flow(eps, self.action(action), None, x, known_mask, frames, 1, 1.0)  # the student's one step
-        return self._motion_loss(pred, target, (own & ~known_mask).to(x.dtype), own, "distill_")
+        return pred, target, data_known
+
+    # ---- adversarial distillation (AdversarialStep's interface) ---------------------------------
+    def generate(self, batch: dict) -> torch.Tensor:
+        """The student's one step for this batch; what the two losses need is kept in batch["_adv"]."""
+        x, action, own, frames, _, _, known_mask = self._training_window(batch)
+        pred, target, data_known = self._distill(x, action, known_mask, frames)
+        batch["_adv"] = {"x": x, "action": action, "own": own, "known_mask": known_mask, "target": target,
+                         "judged": data_known}  # fmt: skip
+        return pred
+
+    def discriminator_losses(self, batch: dict, fake: torch.Tensor) -> dict:
+        """Hinge loss of the critic on real windows against the student's (windows that know the
+        student's own tails are left out: their known frames are not the data's)."""
+        a = batch["_adv"]
+        j = a["judged"]
+        real = self.critic(a["x"][j], a["own"][j], a["action"][j])
+        made = self.critic(fake.detach()[j], a["own"][j], a["action"][j])
+        return {"real": F.relu(1 - real).mean(), "fake": F.relu(1 + made).mean(),
+                "_gap": (real.mean() - made.mean()).detach()}  # fmt: skip
+
+    def generator_losses(self, batch: dict, fake: torch.Tensor) -> dict:
+        a = batch["_adv"]
+        w = (a["own"] & ~a["known_mask"]).to(fake.dtype)
+        terms = self._motion_loss(fake, a["target"], w, a["own"], "distill_")
+        j = a["judged"]
+        terms["adv"] = -self.config.adv_weight * self.critic(fake[j], a["own"][j], a["action"][j]).mean()
+        return terms
+
+    def generator_parameters(self):
+        return (p for n, p in self.named_parameters() if not n.startswith("critic."))
+
+    def discriminator_parameters(self):
+        return self.critic.parameters()
 
     def _own_tails(self, x, action, known_mask):
         """x with the known frames of a share `own_tails` of its prefix windows replaced by the
         last frames of a window the student makes itself for the same action, root-offset to the
-        first of them: what a long motion's later windows know at sampling time."""
+        first of them: what a long motion's later windows know at sampling time; and which windows
+        still know the data's frames (B,)."""
         B, T, _ = x.shape
         k = known_mask.sum(1)
         pick = (k > 0) & (torch.rand(B, device=x.device) < self.config.own_tails)
         if not bool(pick.any()):
-            return x
+            return x, ~pick
         D = self.config.own_tails_depth
         depth = 1 if D == 1 else int(torch.randint(1, D + 1, ()))
         idx = pick.nonzero().squeeze(1)  # only the picked windows are made: the rest keep the data's
@@ -442,7 +536,7 @@ class MotionFlow(MotionGenerator):
                 known, mask = self._as_known(made[rows, at])[0], km
         out = x.clone()
         out[idx] = torch.where(km[..., None], known, x[idx])
-        return out
+        return out, ~pick
 
     def _as_known(self, frames: torch.Tensor, keep: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """Frames (B, c, J, 3) of a motion as a window's known frames: root-offset to the first of
