@@ -467,8 +467,9 @@ def test_learned_plate_is_held_to_the_clip_median_and_trains(tmp_path):
     plate = m._render(batch["ref"], batch["pose"], batch["ref_pose"])[1]
     loss = m.generator_losses(batch, fake)["plate"]
     assert loss.item() == pytest.approx((2.0 * (plate - batch["background"]).abs().mean()).item(), rel=1e-5)
-    with pytest.raises(MotionGenError, match="fake that generate"):
-        m.generator_losses(batch, fake.clone())
+    fresh = {k: v for k, v in batch.items() if k != "_plate"}  # a batch generate() made no fake of
+    with pytest.raises(MotionGenError, match="generate"):
+        m.generator_losses(fresh, fake)
     with pytest.raises(MotionGenError, match="learned_plate needs"):
         PoseGAN(PoseGANConfig(filters=4, blocks=1, learned_plate=1.0), MP.bones)
     tiny = str(ROOT / "configs" / "tiny" / "posegan.yaml")

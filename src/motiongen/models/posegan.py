@@ -405,8 +405,8 @@ class PoseGAN(nn.Module):
 
     def generate(self, batch: dict) -> torch.Tensor:
         frame, plate = self._render(batch["ref"], batch["pose"], batch.get("ref_pose"))
-        if plate is not None:  # for the learned plate's loss on this fake (not module state); else keep nothing
-            self.__dict__["_last_plate"] = (frame, plate)
+        if plate is not None:  # for the learned plate's loss on this batch's fake (kept with the batch, not the model)
+            batch["_plate"] = plate
         return frame
 
     # ---- losses --------------------------------------------------------------------------------
@@ -449,9 +449,9 @@ class PoseGAN(nn.Module):
         c = self.config
         losses = {"pixel": c.pixel_weight * (fake - batch["target"]).abs().mean()}
         if c.learned_plate > 0:
-            made, plate = self.__dict__.get("_last_plate", (None, None))
-            if made is not fake:
-                raise MotionGenError("posegan: learned_plate's loss needs the fake that generate() made")
+            if "_plate" not in batch:
+                raise MotionGenError("posegan: learned_plate's loss needs the batch that generate() made its fake of")
+            plate = batch["_plate"]
             losses["plate"] = c.learned_plate * (plate - batch["background"]).abs().mean()
         if c.ssim_weight > 0:  # on [0, 1] frames, as the metric reads uint8 ones (SSIM is not shift-invariant)
             losses["ssim"] = c.ssim_weight * (1 - ssim_index((fake + 1) / 2, (batch["target"] + 1) / 2, 1.0)).mean()
