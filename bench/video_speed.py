@@ -29,6 +29,9 @@ VARIANTS = {
     "warp 16 / 4, 3x3 stem, background plate (run 9, not shipped)": dict(
         filters=16, blocks=4, stem_kernel=3, generator="warp", plate=True
     ),
+    "warp 16 / 4, 3x3 stem, limb warp (run 16)": dict(
+        filters=16, blocks=4, stem_kernel=3, generator="warp", limb_warp=True
+    ),
 }
 
 

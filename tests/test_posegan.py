@@ -502,3 +502,46 @@ def test_feature_matching_term_compares_the_discriminators_inner_features(tmp_pa
     train(resolve_config(tiny, [f"train.out_dir={tmp_path}/a", *extra], None), dataset=ds, quiet=True)
     a, _ = load_checkpoint(tmp_path / "a")
     assert_interrupted_resume_is_exact(a, resolve_config(tiny, [f"train.out_dir={tmp_path}/b", *extra], None), ds)
+
+
+def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
+    """`limb_warp`: the same pose gives the reference back; a pose shifted by whole pixels gives
+    the reference shifted with it inside the parts (and the reference itself far from them); a
+    bone turned by 90 degrees about its first joint turns its part; the generator starts as the
+    copied reference, renders frames in range, trains and resumes; without the warp it is refused."""
+    from motiongen.models.posegan import limb_warp
+
+    torch.manual_seed(0)
+    img = torch.rand(1, 3, 64, 64) * 2 - 1
+    pose = torch.tensor([[[32.0, 40.0], [28, 40], [36, 40], [28, 48], [36, 48], [28, 56], [36, 56], [32, 24],
+                          [32, 18], [26, 24], [38, 24], [22, 30], [42, 30], [20, 36], [44, 36]]])  # fmt: skip
+    same, cover = limb_warp(img, pose, pose, MP.bones, 2.5)
+    assert torch.allclose(same, img, atol=1e-4) and cover.max() > 0.99 and cover[0, 0, 2, 2] < 1e-3
+    moved, cover = limb_warp(img, pose, pose + torch.tensor([3.0, 2.0]), MP.bones, 2.5)
+    inside = cover[0, 0] > 1e-3  # away from the border (the shift wraps nothing there): every part reads the same
+    shifted = torch.roll(img, (2, 3), (2, 3))
+    want = cover * shifted + (1 - cover) * img
+    assert inside.sum() > 300 and torch.allclose(moved[0][:, inside], want[0][:, inside], atol=1e-4)
+    assert torch.allclose(moved[0, :, 2, 2], img[0, :, 2, 2], atol=1e-3)
+    one = [(0, 7)]  # the torso alone, pelvis (32, 40) to neck (32, 24), turned to point right
+    turned_pose = pose.clone()
+    turned_pose[0, 7] = torch.tensor([48.0, 40.0])
+    turned, cover = limb_warp(img, pose, turned_pose, one, 1.0)
+    # pixel (row 40, column 40), centred 8.5 px right of the pelvis and 0.5 below, reads the
+    # reference 8.5 px above it and 0.5 right: the centre of pixel (31, 32)
+    c = cover[0, 0, 40, 40]
+    assert c > 0.9 and torch.allclose(turned[0, :, 40, 40], c * img[0, :, 31, 32] + (1 - c) * img[0, :, 40, 40],
+                                      atol=1e-4)  # fmt: skip
+    cfg = dict(filters=4, blocks=1, disc_filters=4, generator="warp", stem_kernel=3, limb_warp=True)
+    m = PoseGAN(PoseGANConfig(**cfg), MP.bones).eval()
+    ref, p = torch.rand(2, 3, 64, 64) * 2 - 1, torch.rand(2, 15, 2) * 64
+    out = m.render(ref, p, p)
+    assert out.shape == (2, 3, 64, 64) and out.abs().max() <= 1 and (out - ref).abs().max() < 0.1
+    with pytest.raises(MotionGenError, match="limb_warp"):
+        PoseGAN(PoseGANConfig(filters=4, blocks=1, limb_warp=True), MP.bones)
+    ds = synthetic_video(n=2, T=5)
+    tiny = str(ROOT / "configs" / "tiny" / "posegan.yaml")
+    recipe = ["model.generator=warp", "model.limb_warp=true"]
+    train(resolve_config(tiny, [f"train.out_dir={tmp_path}/a", *recipe], None), dataset=ds, quiet=True)
+    a, _ = load_checkpoint(tmp_path / "a")
+    assert_interrupted_resume_is_exact(a, resolve_config(tiny, [f"train.out_dir={tmp_path}/b", *recipe], None), ds)

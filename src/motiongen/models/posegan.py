@@ -68,6 +68,12 @@ class PoseGANConfig:
     # its input (3 more channels, and b), held by L1 times this weight to the clip's median frame,
     # the wall wherever the person moves (training only: Weizmann's camera does not move)
     learned_plate: float = 0.0
+    # beyond the paper (warp only): each body part of the reference moved by the similarity transform
+    # that takes its bone in the reference pose onto the bone in the target pose (the deformable skip
+    # connections of Siarohin et al., CVPR 2018), given to the generator as 3 more input channels and
+    # as a third source the output can take pixels from (a mask over warp, limbs and residual)
+    limb_warp: bool = False
+    limb_warp_width: float = 2.5  # the parts' soft masks: std across each bone, pixels (the torso's: twice)
     ref_pose: bool = True  # also feed the reference image's pose maps (beyond the paper)
     sigma: float = 1.5  # joint heatmaps' std, pixels at image_size
     limb_width: float = 1.0  # limb maps' std across the bone, pixels
@@ -143,6 +149,41 @@ def background_plate(image: torch.Tensor, pose: torch.Tensor, bones: list[tuple[
     return fill_holes(image, hole)
 
 
+def limb_warp(image: torch.Tensor, ref_pose: torch.Tensor, pose: torch.Tensor, bones: list[tuple[int, int]],
+              width: float) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
+    """The reference `image` (B, 3, H, W) with each body part moved to the target `pose` (B, J, 2):
+    the part around bone (a, b) is sampled through the similarity transform (rotation, scale,
+    shift) that maps the target bone onto the reference bone, and the parts are blended by their
+    soft masks around the target bones (the torso, the bone from the pelvis to the neck, twice as
+    wide). Returns the warped image (B, 3, H, W) and where any part lies (B, 1, H, W) in [0, 1];
+    outside every part the image is the reference's own (Siarohin et al. 2018's deformable skips)."""
+    B, _, H, W = image.shape
+    i, j = [a for a, _ in bones], [b for _, b in bones]
+    L = len(bones)
+    ta, tb, ra, rb = pose[:, i], pose[:, j], ref_pose[:, i], ref_pose[:, j]  # (B, L, 2) pixels
+    dt, dr = tb - ta, rb - ra
+    n = (dt**2).sum(-1, keepdim=True).clamp(min=1.0)  # a bone shorter than a pixel is moved, not turned
+    # the complex ratio dr / dt: scale and rotation taking the target bone's direction to the reference's
+    c = ((dr * dt).sum(-1, keepdim=True) / n, (dr[..., 1:] * dt[..., :1] - dr[..., :1] * dt[..., 1:]) / n)
+    ax = torch.arange(W, dtype=image.dtype, device=image.device) + 0.5
+    ay = torch.arange(H, dtype=image.dtype, device=image.device) + 0.5
+    qx, qy = ax.view(1, 1, 1, W) - ta[..., 0, None, None], ay.view(1, 1, H, 1) - ta[..., 1, None, None]
+    cr, ci = c[0][..., None], c[1][..., None]  # (B, L, 1, 1)
+    sx = ra[..., 0, None, None] + cr * qx - ci * qy  # where each target pixel reads the reference (B, L, H, W)
+    sy = ra[..., 1, None, None] + ci * qx + cr * qy
+    grid = torch.stack([sx / W * 2 - 1, sy / H * 2 - 1], -1).reshape(B * L, H, W, 2)
+    parts = F.grid_sample(image.repeat_interleave(L, 0), grid, padding_mode="border", align_corners=False)
+    widths = torch.full((L,), width, dtype=image.dtype, device=image.device)
+    torso = [k for k, (a, b) in enumerate(bones) if {a, b} == {0, 7}]
+    widths[torso] = 2 * width
+    t = ((qx * dt[..., 0, None, None] + qy * dt[..., 1, None, None]) / n[..., None]).clamp(0, 1)
+    d2 = (qx - t * dt[..., 0, None, None]) ** 2 + (qy - t * dt[..., 1, None, None]) ** 2
+    m = torch.exp(-d2 / (2 * widths.view(1, L, 1, 1) ** 2))  # (B, L, H, W)
+    warped = (parts.view(B, L, 3, H, W) * m[:, :, None]).sum(1) / m.sum(1, keepdim=True).clamp(min=1e-6)
+    cover = m.amax(1, keepdim=True)
+    return cover * warped + (1 - cover) * image, cover
+
+
 class ResBlock(nn.Module):
     def __init__(self, ch: int):
         super().__init__()
@@ -213,13 +254,17 @@ class PoseGAN(nn.Module):
                                  "read off its pose)")  # fmt: skip
         if cfg.learned_plate < 0 or (cfg.learned_plate > 0 and (cfg.generator != "warp" or cfg.plate)):
             raise MotionGenError("posegan: learned_plate needs generator: warp, plate: false and a weight >= 0")
+        if cfg.limb_warp and (cfg.generator != "warp" or not cfg.ref_pose or cfg.plate or cfg.learned_plate):
+            raise MotionGenError("posegan: limb_warp needs generator: warp and ref_pose, and no plate")
         self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
         self.mirror = mirror  # joint j of a mirrored frame is joint mirror[j] of the frame (None: unknown)
         self.num_joints = max(max(b) for b in self.bones) + 1
         maps = self.num_joints + len(self.bones)
-        cin = 3 + maps * (2 if cfg.ref_pose else 1)
-        # warp: flow (2), mask (1); plate: b (1); learned_plate: the plate's colours (3) and b (1)
-        cout = 3 + (3 if cfg.generator == "warp" else 0) + int(cfg.plate) + 4 * int(cfg.learned_plate > 0)
+        cin = 3 + maps * (2 if cfg.ref_pose else 1) + 3 * int(cfg.limb_warp)
+        # warp: flow (2), mask (1); plate: b (1); learned_plate: the plate's colours (3) and b (1);
+        # limb_warp: the mask is 3 logits (warp, limbs, residual)
+        cout = (3 + (3 if cfg.generator == "warp" else 0) + int(cfg.plate) + 4 * int(cfg.learned_plate > 0)
+                + 2 * int(cfg.limb_warp))  # fmt: skip
         self.generator = resnet_generator(cin, cout, cfg.filters, cfg.blocks, cfg.stem_kernel)
         self.discriminator = patch_discriminator(3 + 3 + maps, cfg.disc_filters)
         self.apply(xavier_init)
@@ -227,7 +272,7 @@ class PoseGAN(nn.Module):
             last = self.generator[-1]
             nn.init.zeros_(last.weight)
             with torch.no_grad():
-                last.bias[2] = 4.0
+                last.bias[2] = 4.0  # with limb_warp: softmax(4, 0, 0) = 0.96 on the warp
         if cfg.smooth_weight > 0:
             self._setup_gpdm()
         if cfg.critic_refresh > 0:  # the critic changes during training: a submodule, saved with the GAN
@@ -342,21 +387,26 @@ class PoseGAN(nn.Module):
 
     def _render(self, ref: torch.Tensor, pose: torch.Tensor, ref_pose: torch.Tensor | None = None):
         """The frames and, with `learned_plate`, the plate the generator painted (else None)."""
+        c = self.config
         target_maps = self.maps(pose)
         x = [ref, target_maps]
-        if self.config.ref_pose:
+        if c.ref_pose:
             if ref_pose is None:
                 raise MotionGenError("posegan: this model also needs the reference image's pose")
             x.append(self.maps(ref_pose))
+        if c.limb_warp:
+            limbs = limb_warp(ref, ref_pose.float(), pose.float(), self.bones, c.limb_warp_width)[0]
+            x.append(limbs)
         out = self.generator(torch.cat(x, 1))
-        if self.config.generator == "resnet":
+        if c.generator == "resnet":
             return torch.tanh(out), None
+        if c.limb_warp:  # three sources: the flow's warp, the moved parts, the residual
+            flow, residual = out[:, :2], torch.tanh(out[:, 5:8])
+            masks = torch.softmax(out[:, 2:5], 1)
+            warped = self._flow_warp(ref, flow)
+            return masks[:, :1] * warped + masks[:, 1:2] * limbs + masks[:, 2:3] * residual, None
         flow, mask, residual = out[:, :2], torch.sigmoid(out[:, 2:3]), torch.tanh(out[:, 3:6])
-        B, _, H, W = ref.shape
-        ys, xs = torch.meshgrid(torch.linspace(-1, 1, H, device=ref.device), torch.linspace(-1, 1, W, device=ref.device),
-                                indexing="ij")  # fmt: skip
-        grid = torch.stack([xs, ys], -1).unsqueeze(0) + flow.permute(0, 2, 3, 1) * (2.0 / W) * 4  # flow: 4 px/unit
-        warped = F.grid_sample(ref, grid, padding_mode="border", align_corners=True)
+        warped = self._flow_warp(ref, flow)
         if self.config.plate:
             with torch.no_grad():
                 plate = background_plate(ref, ref_pose, self.bones)
@@ -367,6 +417,15 @@ class PoseGAN(nn.Module):
             plate, b = torch.tanh(out[:, 6:9]), torch.sigmoid(out[:, 9:10])
             residual = b * plate + (1 - b) * residual
         return mask * warped + (1 - mask) * residual, plate
+
+    @staticmethod
+    def _flow_warp(ref: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
+        """`ref` (B, 3, H, W) sampled at each pixel plus `flow` (B, 2, H, W), 4 pixels per unit."""
+        B, _, H, W = ref.shape
+        ys, xs = torch.meshgrid(torch.linspace(-1, 1, H, device=ref.device), torch.linspace(-1, 1, W, device=ref.device),
+                                indexing="ij")  # fmt: skip
+        grid = torch.stack([xs, ys], -1).unsqueeze(0) + flow.permute(0, 2, 3, 1) * (2.0 / W) * 4
+        return F.grid_sample(ref, grid, padding_mode="border", align_corners=True)
 
     @torch.inference_mode()
     def render_frames(self, ref: np.ndarray, ref_pose: np.ndarray, poses: np.ndarray, batch: int = 64,
