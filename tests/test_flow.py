@@ -301,6 +301,11 @@ def test_adversarial_distillation_steps_the_student_and_its_critic_apart(tmp_pat
     for _ in range(39):
         logs = step.run(_batch())
     assert logs["d_gap"] > 0  # the critic tells real windows from the student's
+    assert int(student.critic.steps) == 40
+    waiting = _model(shortcut=True, teacher=str(tmp_path / "teacher"), teacher_steps=2, adv_weight=0.5, adv_warmup=2)
+    waiting.load_state_dict(student.state_dict() | {"critic.steps": torch.tensor(0)})
+    step = AdversarialStep(waiting, waiting, TrainConfig(lr=3e-3, steps=3))
+    assert [step.run(_batch())["g_adv"] == 0 for _ in range(3)] == [True, True, False]  # the critic learns first
     with pytest.raises(MotionGenError, match="adv_weight"):
         _model(adv_weight=0.1)
 

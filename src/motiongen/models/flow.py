@@ -111,6 +111,7 @@ class FlowConfig:
     # discriminator of real windows, so it can move past its teacher toward the data
     adv_weight: float = 0.0  # times the student's hinge loss against the discriminator (0: off)
     disc_width: int = 128  # the discriminator's channels
+    adv_warmup: int = 0  # the first this many steps train the critic only: the student's term waits for it
     # sampling defaults (sample, evaluate, the API); training ignores them
     steps: int = 4
     guidance: float = 1.0
@@ -245,6 +246,7 @@ class MotionCritic(nn.Module):
                                     sn(nn.Conv1d(width, 2 * width, 4, stride=2, padding=1))])  # fmt: skip
         self.score = sn(nn.Linear(2 * width, 1))
         self.action = sn(nn.Embedding(num_classes, 2 * width))
+        self.register_buffer("steps", torch.zeros((), dtype=torch.long))  # the student's steps against it so far
 
     def forward(self, x: torch.Tensor, own: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Scores (B,): higher for windows that look real for their action."""
@@ -504,7 +506,11 @@ class MotionFlow(MotionGenerator):
         w = (a["own"] & ~a["known_mask"]).to(fake.dtype)
         terms = self._motion_loss(fake, a["target"], w, a["own"], "distill_")
         j = a["judged"]
-        terms["adv"] = -self.config.adv_weight * self.critic(fake[j], a["own"][j], a["action"][j]).mean()
+        if int(self.critic.steps) >= self.config.adv_warmup:
+            terms["adv"] = -self.config.adv_weight * self.critic(fake[j], a["own"][j], a["action"][j]).mean()
+        else:  # the critic learns first (a term of zero keeps the logs' keys)
+            terms["adv"] = fake.new_zeros(())
+        self.critic.steps += 1
         return terms
 
     def generator_parameters(self):
