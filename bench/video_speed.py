@@ -32,6 +32,9 @@ VARIANTS = {
     "warp 16 / 4, 3x3 stem, limb warp (run 16)": dict(
         filters=16, blocks=4, stem_kernel=3, generator="warp", limb_warp=True
     ),
+    "warp 16 / 4, 3x3 stem, limb warp as skinning (run 17)": dict(
+        filters=16, blocks=4, stem_kernel=3, generator="warp", limb_warp=True, limb_blend="coordinates"
+    ),
 }
 
 

@@ -517,11 +517,19 @@ def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
                           [32, 18], [26, 24], [38, 24], [22, 30], [42, 30], [20, 36], [44, 36]]])  # fmt: skip
     same, cover = limb_warp(img, pose, pose, MP.bones, 2.5)
     assert torch.allclose(same, img, atol=1e-4) and cover.max() > 0.99 and cover[0, 0, 2, 2] < 1e-3
+    assert torch.allclose(limb_warp(img, pose, pose, MP.bones, 2.5, "coordinates")[0], img, atol=1e-4)
     moved, cover = limb_warp(img, pose, pose + torch.tensor([3.0, 2.0]), MP.bones, 2.5)
     inside = cover[0, 0] > 1e-3  # away from the border (the shift wraps nothing there): every part reads the same
     shifted = torch.roll(img, (2, 3), (2, 3))
     want = cover * shifted + (1 - cover) * img
     assert inside.sum() > 300 and torch.allclose(moved[0][:, inside], want[0][:, inside], atol=1e-4)
+    # blended points: on a ramp image (which bilinear sampling reads exactly) each pixel reads its
+    # own point moved back by the shift times how much it lies in a part
+    centres = (torch.arange(64.0) + 0.5) / 32 - 1
+    ramp = torch.stack([centres.view(1, 64).expand(64, 64), centres.view(64, 1).expand(64, 64), torch.zeros(64, 64)])
+    skinned, cover = limb_warp(ramp[None], pose, pose + torch.tensor([3.0, 2.0]), MP.bones, 2.5, "coordinates")
+    want = ramp - torch.stack([3 * cover[0, 0], 2 * cover[0, 0], torch.zeros(64, 64)]) / 32
+    assert torch.allclose(skinned[0, :, 8:56, 8:56], want[:, 8:56, 8:56], atol=1e-4)
     assert torch.allclose(moved[0, :, 2, 2], img[0, :, 2, 2], atol=1e-3)
     one = [(0, 7)]  # the torso alone, pelvis (32, 40) to neck (32, 24), turned to point right
     turned_pose = pose.clone()
@@ -539,6 +547,8 @@ def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
     assert out.shape == (2, 3, 64, 64) and out.abs().max() <= 1 and (out - ref).abs().max() < 0.1
     with pytest.raises(MotionGenError, match="limb_warp"):
         PoseGAN(PoseGANConfig(filters=4, blocks=1, limb_warp=True), MP.bones)
+    with pytest.raises(MotionGenError, match="limb_blend"):
+        PoseGAN(PoseGANConfig(**cfg, limb_blend="pixels"), MP.bones)
     ds = synthetic_video(n=2, T=5)
     tiny = str(ROOT / "configs" / "tiny" / "posegan.yaml")
     recipe = ["model.generator=warp", "model.limb_warp=true"]

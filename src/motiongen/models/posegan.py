@@ -74,6 +74,9 @@ class PoseGANConfig:
     # as a third source the output can take pixels from (a mask over warp, limbs and residual)
     limb_warp: bool = False
     limb_warp_width: float = 2.5  # the parts' soft masks: std across each bone, pixels (the torso's: twice)
+    # "colours": each part sampled and the colours blended (run 16); "coordinates": the parts' source
+    # points blended, one sample per pixel, as linear blend skinning (run 17)
+    limb_blend: Literal["colours", "coordinates"] = "colours"
     ref_pose: bool = True  # also feed the reference image's pose maps (beyond the paper)
     sigma: float = 1.5  # joint heatmaps' std, pixels at image_size
     limb_width: float = 1.0  # limb maps' std across the bone, pixels
@@ -150,13 +153,15 @@ def background_plate(image: torch.Tensor, pose: torch.Tensor, bones: list[tuple[
 
 
 def limb_warp(image: torch.Tensor, ref_pose: torch.Tensor, pose: torch.Tensor, bones: list[tuple[int, int]],
-              width: float) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
+              width: float, blend: str = "colours") -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
     """The reference `image` (B, 3, H, W) with each body part moved to the target `pose` (B, J, 2):
     the part around bone (a, b) is sampled through the similarity transform (rotation, scale,
     shift) that maps the target bone onto the reference bone, and the parts are blended by their
     soft masks around the target bones (the torso, the bone from the pelvis to the neck, twice as
     wide). Returns the warped image (B, 3, H, W) and where any part lies (B, 1, H, W) in [0, 1];
-    outside every part the image is the reference's own (Siarohin et al. 2018's deformable skips)."""
+    outside every part the image is the reference's own (Siarohin et al. 2018's deformable skips).
+    With `blend` "coordinates" the parts' source points are blended instead of their colours, as
+    linear blend skinning blends bones' transforms: one sample per pixel, not one per part."""
     B, _, H, W = image.shape
     i, j = [a for a, _ in bones], [b for _, b in bones]
     L = len(bones)
@@ -171,16 +176,22 @@ def limb_warp(image: torch.Tensor, ref_pose: torch.Tensor, pose: torch.Tensor, b
     cr, ci = c[0][..., None], c[1][..., None]  # (B, L, 1, 1)
     sx = ra[..., 0, None, None] + cr * qx - ci * qy  # where each target pixel reads the reference (B, L, H, W)
     sy = ra[..., 1, None, None] + ci * qx + cr * qy
-    grid = torch.stack([sx / W * 2 - 1, sy / H * 2 - 1], -1).reshape(B * L, H, W, 2)
-    parts = F.grid_sample(image.repeat_interleave(L, 0), grid, padding_mode="border", align_corners=False)
     widths = torch.full((L,), width, dtype=image.dtype, device=image.device)
     torso = [k for k, (a, b) in enumerate(bones) if {a, b} == {0, 7}]
     widths[torso] = 2 * width
     t = ((qx * dt[..., 0, None, None] + qy * dt[..., 1, None, None]) / n[..., None]).clamp(0, 1)
     d2 = (qx - t * dt[..., 0, None, None]) ** 2 + (qy - t * dt[..., 1, None, None]) ** 2
     m = torch.exp(-d2 / (2 * widths.view(1, L, 1, 1) ** 2))  # (B, L, H, W)
-    warped = (parts.view(B, L, 3, H, W) * m[:, :, None]).sum(1) / m.sum(1, keepdim=True).clamp(min=1e-6)
     cover = m.amax(1, keepdim=True)
+    if blend == "coordinates":  # each pixel reads one point: its parts' source points blended, else itself
+        total = m.sum(1).clamp(min=1e-6)
+        fx = cover[:, 0] * (m * sx).sum(1) / total + (1 - cover[:, 0]) * ax.view(1, 1, W)
+        fy = cover[:, 0] * (m * sy).sum(1) / total + (1 - cover[:, 0]) * ay.view(1, H, 1)
+        grid = torch.stack([fx / W * 2 - 1, fy / H * 2 - 1], -1)
+        return F.grid_sample(image, grid, padding_mode="border", align_corners=False), cover
+    grid = torch.stack([sx / W * 2 - 1, sy / H * 2 - 1], -1).reshape(B * L, H, W, 2)
+    parts = F.grid_sample(image.repeat_interleave(L, 0), grid, padding_mode="border", align_corners=False)
+    warped = (parts.view(B, L, 3, H, W) * m[:, :, None]).sum(1) / m.sum(1, keepdim=True).clamp(min=1e-6)
     return cover * warped + (1 - cover) * image, cover
 
 
@@ -256,6 +267,8 @@ class PoseGAN(nn.Module):
             raise MotionGenError("posegan: learned_plate needs generator: warp, plate: false and a weight >= 0")
         if cfg.limb_warp and (cfg.generator != "warp" or not cfg.ref_pose or cfg.plate or cfg.learned_plate):
             raise MotionGenError("posegan: limb_warp needs generator: warp and ref_pose, and no plate")
+        if cfg.limb_blend not in ("colours", "coordinates"):
+            raise MotionGenError(f"posegan: limb_blend must be 'colours' or 'coordinates', not {cfg.limb_blend!r}")
         self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
         self.mirror = mirror  # joint j of a mirrored frame is joint mirror[j] of the frame (None: unknown)
         self.num_joints = max(max(b) for b in self.bones) + 1
@@ -395,7 +408,7 @@ class PoseGAN(nn.Module):
                 raise MotionGenError("posegan: this model also needs the reference image's pose")
             x.append(self.maps(ref_pose))
         if c.limb_warp:
-            limbs = limb_warp(ref, ref_pose.float(), pose.float(), self.bones, c.limb_warp_width)[0]
+            limbs = limb_warp(ref, ref_pose.float(), pose.float(), self.bones, c.limb_warp_width, c.limb_blend)[0]
             x.append(limbs)
         out = self.generator(torch.cat(x, 1))
         if c.generator == "resnet":
