@@ -11,8 +11,9 @@
 # linearly to 0 over the second half of 10,000 steps, as Zhu et al. 2017 train theirs. One command:
 # The GP smoothness term (Eq. 13) and Algorithm 1's GPDM refits are options (model.smooth_weight,
 # model.gpdm, model.rounds), measured in the ablation and not adopted (docs/video.md); so are an SSIM
-# term (model.ssim_weight, run 7), a background plate (model.plate, run 9) and a plate the
-# generator paints itself (model.learned_plate, run 12).
+# term (model.ssim_weight, run 7), a background plate (model.plate, run 9), a plate the
+# generator paints itself (model.learned_plate, run 12) and the reference's parts moved by their
+# bones (model.limb_warp, runs 16-17).
 #   motiongen train --config configs/video_weizmann.yaml
 data:
   path: ${MOTIONGEN_DATA}/weizmann
