@@ -34,6 +34,12 @@ def machine() -> dict:
 
 
 def write(name: str, figures: dict) -> Path:
+    """Write the figures with the machine they came from. The 1-minute load average is recorded too:
+    above the core count, another job shared the machine and its timings are not the machine's own."""
+    load = os.getloadavg()[0]
+    figures = {**figures, "load_average_1min": round(load, 2)}
+    if load > (os.cpu_count() or 1) + 0.5:
+        print(f"warning: load average {load:.1f} on {os.cpu_count()} cores: another job ran beside this benchmark")
     RESULTS.mkdir(parents=True, exist_ok=True)
     out = RESULTS / f"{name}.json"
     out.write_text(
