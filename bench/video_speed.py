@@ -45,7 +45,8 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    bones = builtin_skeleton("mediapipe15").bones
+    sk = builtin_skeleton("mediapipe15")
+    bones = sk.bones
     g = torch.Generator().manual_seed(0)
     ref = torch.rand(1, 3, 64, 64, generator=g) * 2 - 1
     pose = torch.rand(args.frames, 15, 2, generator=g) * 40 + 12
@@ -64,7 +65,6 @@ def main() -> None:
         print(name, rows[name])
     # the shipped size through render_frames (uint8 in and out, as `motiongen video`), plain and with
     # run 14's test-time mirroring (each frame made twice)
-    sk = builtin_skeleton("mediapipe15")
     m = PoseGAN(PoseGANConfig(**VARIANTS["shipped: warp 16 / 4, 3x3 stem"]), bones, 0, sk.mirror_permutation).eval()
     img = ((ref[0].permute(1, 2, 0) + 1) * 127.5).round().byte().numpy()
     for name, avg in (("shipped, render_frames", False), ("shipped, render_frames, mirror_average (run 14)", True)):

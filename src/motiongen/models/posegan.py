@@ -182,16 +182,15 @@ def limb_warp(image: torch.Tensor, ref_pose: torch.Tensor, pose: torch.Tensor, b
     t = ((qx * dt[..., 0, None, None] + qy * dt[..., 1, None, None]) / n[..., None]).clamp(0, 1)
     d2 = (qx - t * dt[..., 0, None, None]) ** 2 + (qy - t * dt[..., 1, None, None]) ** 2
     m = torch.exp(-d2 / (2 * widths.view(1, L, 1, 1) ** 2))  # (B, L, H, W)
-    cover = m.amax(1, keepdim=True)
+    cover, total = m.amax(1, keepdim=True), m.sum(1).clamp(min=1e-6)
     if blend == "coordinates":  # each pixel reads one point: its parts' source points blended, else itself
-        total = m.sum(1).clamp(min=1e-6)
         fx = cover[:, 0] * (m * sx).sum(1) / total + (1 - cover[:, 0]) * ax.view(1, 1, W)
         fy = cover[:, 0] * (m * sy).sum(1) / total + (1 - cover[:, 0]) * ay.view(1, H, 1)
         grid = torch.stack([fx / W * 2 - 1, fy / H * 2 - 1], -1)
         return F.grid_sample(image, grid, padding_mode="border", align_corners=False), cover
     grid = torch.stack([sx / W * 2 - 1, sy / H * 2 - 1], -1).reshape(B * L, H, W, 2)
     parts = F.grid_sample(image.repeat_interleave(L, 0), grid, padding_mode="border", align_corners=False)
-    warped = (parts.view(B, L, 3, H, W) * m[:, :, None]).sum(1) / m.sum(1, keepdim=True).clamp(min=1e-6)
+    warped = (parts.view(B, L, 3, H, W) * m[:, :, None]).sum(1) / total[:, None]
     return cover * warped + (1 - cover) * image, cover
 
 
