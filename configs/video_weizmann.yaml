@@ -13,7 +13,8 @@
 # model.gpdm, model.rounds), measured in the ablation and not adopted (docs/video.md); so are an SSIM
 # term (model.ssim_weight, run 7), a background plate (model.plate, run 9), a plate the
 # generator paints itself (model.learned_plate, run 12) and the reference's parts moved by their
-# bones (model.limb_warp, runs 16-17).
+# bones (model.limb_warp, runs 16-18: shipped as video_weizmann_limb, configs/video_weizmann_limb.yaml,
+# which meets the median pose line and not, in its speed run, the 100 frames/s one).
 #   motiongen train --config configs/video_weizmann.yaml
 data:
   path: ${MOTIONGEN_DATA}/weizmann

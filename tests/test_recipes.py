@@ -47,6 +47,7 @@ SHIPPED = {
     "gpdm_cmu": "gpdm_cmu",
     "gpdm_weizmann": "gpdm_weizmann",
     "video_weizmann": "video_weizmann",
+    "video_weizmann_limb": "video_weizmann_limb",
     "flow_humanact12": "flow_humanact12",
     "posenet_weizmann": "posenet_weizmann",
     "posenet_weizmann_all": "posenet_weizmann_all",
