@@ -545,6 +545,9 @@ def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
     ref, p = torch.rand(2, 3, 64, 64) * 2 - 1, torch.rand(2, 15, 2) * 64
     out = m.render(ref, p, p)
     assert out.shape == (2, 3, 64, 64) and out.abs().max() <= 1 and (out - ref).abs().max() < 0.1
+    both = PoseGAN(PoseGANConfig(**cfg, plate=True), MP.bones).eval()  # a 4th source: the background plate
+    out = both.render(ref, p, p)
+    assert out.shape == (2, 3, 64, 64) and out.abs().max() <= 1 and (out - ref).abs().max() < 0.15
     with pytest.raises(MotionGenError, match="limb_warp"):
         PoseGAN(PoseGANConfig(filters=4, blocks=1, limb_warp=True), MP.bones)
     with pytest.raises(MotionGenError, match="limb_blend"):

@@ -71,7 +71,8 @@ class PoseGANConfig:
     # beyond the paper (warp only): each body part of the reference moved by the similarity transform
     # that takes its bone in the reference pose onto the bone in the target pose (the deformable skip
     # connections of Siarohin et al., CVPR 2018), given to the generator as 3 more input channels and
-    # as a third source the output can take pixels from (a mask over warp, limbs and residual)
+    # as a third source the output can take pixels from (a mask over warp, limbs and residual; with
+    # `plate` too, the plate is a fourth source of that mask)
     limb_warp: bool = False
     limb_warp_width: float = 2.5  # the parts' soft masks: std across each bone, pixels (the torso's: twice)
     # "colours": each part sampled and the colours blended (run 16); "coordinates": the parts' source
@@ -264,8 +265,8 @@ class PoseGAN(nn.Module):
                                  "read off its pose)")  # fmt: skip
         if cfg.learned_plate < 0 or (cfg.learned_plate > 0 and (cfg.generator != "warp" or cfg.plate)):
             raise MotionGenError("posegan: learned_plate needs generator: warp, plate: false and a weight >= 0")
-        if cfg.limb_warp and (cfg.generator != "warp" or not cfg.ref_pose or cfg.plate or cfg.learned_plate):
-            raise MotionGenError("posegan: limb_warp needs generator: warp and ref_pose, and no plate")
+        if cfg.limb_warp and (cfg.generator != "warp" or not cfg.ref_pose or cfg.learned_plate):
+            raise MotionGenError("posegan: limb_warp needs generator: warp and ref_pose, and no learned_plate")
         if cfg.limb_blend not in ("colours", "coordinates"):
             raise MotionGenError(f"posegan: limb_blend must be 'colours' or 'coordinates', not {cfg.limb_blend!r}")
         self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
@@ -274,7 +275,7 @@ class PoseGAN(nn.Module):
         maps = self.num_joints + len(self.bones)
         cin = 3 + maps * (2 if cfg.ref_pose else 1) + 3 * int(cfg.limb_warp)
         # warp: flow (2), mask (1); plate: b (1); learned_plate: the plate's colours (3) and b (1);
-        # limb_warp: the mask is 3 logits (warp, limbs, residual)
+        # limb_warp: the mask is 3 logits (warp, limbs, residual), and with plate a 4th (the plate)
         cout = (3 + (3 if cfg.generator == "warp" else 0) + int(cfg.plate) + 4 * int(cfg.learned_plate > 0)
                 + 2 * int(cfg.limb_warp))  # fmt: skip
         self.generator = resnet_generator(cin, cout, cfg.filters, cfg.blocks, cfg.stem_kernel)
@@ -412,11 +413,16 @@ class PoseGAN(nn.Module):
         out = self.generator(torch.cat(x, 1))
         if c.generator == "resnet":
             return torch.tanh(out), None
-        if c.limb_warp:  # three sources: the flow's warp, the moved parts, the residual
+        if c.limb_warp:  # three sources: the flow's warp, the moved parts, the residual (and the plate)
             flow, residual = out[:, :2], torch.tanh(out[:, 5:8])
-            masks = torch.softmax(out[:, 2:5], 1)
+            masks = torch.softmax(torch.cat([out[:, 2:5], out[:, 8:9]], 1) if c.plate else out[:, 2:5], 1)
             warped = self._flow_warp(ref, flow)
-            return masks[:, :1] * warped + masks[:, 1:2] * limbs + masks[:, 2:3] * residual, None
+            frame = masks[:, :1] * warped + masks[:, 1:2] * limbs + masks[:, 2:3] * residual
+            if c.plate:
+                with torch.no_grad():
+                    plate = background_plate(ref, ref_pose, self.bones)
+                frame = frame + masks[:, 3:4] * plate
+            return frame, None
         flow, mask, residual = out[:, :2], torch.sigmoid(out[:, 2:3]), torch.tanh(out[:, 3:6])
         warped = self._flow_warp(ref, flow)
         if self.config.plate:
