@@ -275,7 +275,7 @@ class PoseGAN(nn.Module):
         maps = self.num_joints + len(self.bones)
         cin = 3 + maps * (2 if cfg.ref_pose else 1) + 3 * int(cfg.limb_warp)
         # warp: flow (2), mask (1); plate: b (1); learned_plate: the plate's colours (3) and b (1);
-        # limb_warp: the mask is 3 logits (warp, limbs, residual), and with plate a 4th (the plate)
+        # limb_warp: the mask is 3 logits (warp, limbs, residual), and with plate a 4th (the plate's, channel 8)
         cout = (3 + (3 if cfg.generator == "warp" else 0) + int(cfg.plate) + 4 * int(cfg.learned_plate > 0)
                 + 2 * int(cfg.limb_warp))  # fmt: skip
         self.generator = resnet_generator(cin, cout, cfg.filters, cfg.blocks, cfg.stem_kernel)
@@ -418,23 +418,22 @@ class PoseGAN(nn.Module):
             masks = torch.softmax(torch.cat([out[:, 2:5], out[:, 8:9]], 1) if c.plate else out[:, 2:5], 1)
             warped = self._flow_warp(ref, flow)
             frame = masks[:, :1] * warped + masks[:, 1:2] * limbs + masks[:, 2:3] * residual
-            if c.plate:
-                with torch.no_grad():
-                    plate = background_plate(ref, ref_pose, self.bones)
-                frame = frame + masks[:, 3:4] * plate
-            return frame, None
+            return (frame + masks[:, 3:4] * self._plate(ref, ref_pose) if c.plate else frame), None
         flow, mask, residual = out[:, :2], torch.sigmoid(out[:, 2:3]), torch.tanh(out[:, 3:6])
         warped = self._flow_warp(ref, flow)
-        if self.config.plate:
-            with torch.no_grad():
-                plate = background_plate(ref, ref_pose, self.bones)
+        if c.plate:
             b = torch.sigmoid(out[:, 6:7])
-            residual = b * plate + (1 - b) * residual
+            residual = b * self._plate(ref, ref_pose) + (1 - b) * residual
         plate = None
         if self.config.learned_plate > 0:
             plate, b = torch.tanh(out[:, 6:9]), torch.sigmoid(out[:, 9:10])
             residual = b * plate + (1 - b) * residual
         return mask * warped + (1 - mask) * residual, plate
+
+    @torch.no_grad()
+    def _plate(self, ref: torch.Tensor, ref_pose: torch.Tensor) -> torch.Tensor:
+        """`plate`: the reference with its person's region, read off `ref_pose`, filled from around it."""
+        return background_plate(ref, ref_pose, self.bones)
 
     @staticmethod
     def _flow_warp(ref: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
