@@ -509,7 +509,7 @@ def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
     the reference shifted with it inside the parts (and the reference itself far from them); a
     bone turned by 90 degrees about its first joint turns its part; the generator starts as the
     copied reference, renders frames in range, trains and resumes; without the warp it is refused."""
-    from motiongen.models.posegan import limb_warp
+    from motiongen.models.posegan import background_plate, limb_warp, person_region
 
     torch.manual_seed(0)
     img = torch.rand(1, 3, 64, 64) * 2 - 1
@@ -548,6 +548,20 @@ def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
     both = PoseGAN(PoseGANConfig(**cfg, plate=True), MP.bones).eval()  # a 4th source: the background plate
     out = both.render(ref, p, p)
     assert out.shape == (2, 3, 64, 64) and out.abs().max() <= 1 and (out - ref).abs().max() < 0.15
+    # plate_vacated: the plate only where the reference's person was and the target's is not; with
+    # the plate's logit raised everywhere, the output is the plate there and not on the target's body
+    vac = PoseGAN(PoseGANConfig(**cfg, plate=True, plate_vacated=True), MP.bones).eval()
+    with torch.no_grad():
+        vac.generator[-1].bias[8] = 50.0
+    moved = pose + torch.tensor([12.0, 0.0])
+    out = vac.render(img, moved, pose)
+    plate = background_plate(img, pose, MP.bones)
+    left = (person_region(pose, MP.bones, 64) * (1 - person_region(moved, MP.bones, 64, 0)))[0, 0] > 0
+    body = person_region(moved, MP.bones, 64, 0)[0, 0] > 0
+    assert left.sum() > 50 and torch.allclose(out[0][:, left], plate[0][:, left], atol=1e-3)
+    assert (out[0][:, body] - plate[0][:, body]).abs().mean() > 0.05
+    with pytest.raises(MotionGenError, match="plate_vacated needs"):
+        PoseGAN(PoseGANConfig(**cfg, plate_vacated=True), MP.bones)
     with pytest.raises(MotionGenError, match="limb_warp"):
         PoseGAN(PoseGANConfig(filters=4, blocks=1, limb_warp=True), MP.bones)
     with pytest.raises(MotionGenError, match="limb_blend"):

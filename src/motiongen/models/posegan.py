@@ -74,6 +74,10 @@ class PoseGANConfig:
     # as a third source the output can take pixels from (a mask over warp, limbs and residual; with
     # `plate` too, the plate is a fourth source of that mask)
     limb_warp: bool = False
+    # with `limb_warp` and `plate`: the plate may be taken only where the reference's person was and
+    # the target's is not (both regions read off the two poses, not learned), so the body cannot come
+    # from it (run 20)
+    plate_vacated: bool = False
     limb_warp_width: float = 2.5  # the parts' soft masks: std across each bone, pixels (the torso's: twice)
     # "colours": each part sampled and the colours blended (run 16); "coordinates": the parts' source
     # points blended, one sample per pixel, as linear blend skinning (run 17)
@@ -143,14 +147,18 @@ def fill_holes(image: torch.Tensor, hole: torch.Tensor, levels: int = 6) -> torc
     return known * image + hole * est
 
 
+def person_region(pose: torch.Tensor, bones: list[tuple[int, int]], size: int, dilate: int = 2) -> torch.Tensor:
+    """Where the person in pose (B, J, 2) lies, (B, 1, size, size) in {0, 1}: within about 5.4
+    pixels of its joints and bones (maps of width 3 above 0.2), dilated by `dilate` pixels."""
+    region = (pose_maps(pose.float(), bones, size, 3.0, 3.0).amax(1, keepdim=True) > 0.2).float()
+    return F.max_pool2d(region, 2 * dilate + 1, 1, dilate) if dilate else region
+
+
 def background_plate(image: torch.Tensor, pose: torch.Tensor, bones: list[tuple[int, int]]) -> torch.Tensor:
     """The frames (B, 3, H, W) without the person in them: the region within about 7 pixels of
-    the pose's (B, J, 2) joints and bones (maps of width 3 above 0.2, dilated by 2 pixels) filled
-    from the background around it (`fill_holes`). At 64x64 a Weizmann person's limbs are 3-6
-    pixels wide and the torso about 10."""
-    maps = pose_maps(pose.float(), bones, image.shape[-1], 3.0, 3.0)
-    hole = F.max_pool2d((maps.amax(1, keepdim=True) > 0.2).to(image.dtype), 5, 1, 2)
-    return fill_holes(image, hole)
+    the pose's (B, J, 2) joints and bones (`person_region`) filled from the background around it
+    (`fill_holes`). At 64x64 a Weizmann person's limbs are 3-6 pixels wide and the torso about 10."""
+    return fill_holes(image, person_region(pose, bones, image.shape[-1]).to(image.dtype))
 
 
 def limb_warp(image: torch.Tensor, ref_pose: torch.Tensor, pose: torch.Tensor, bones: list[tuple[int, int]],
@@ -267,6 +275,8 @@ class PoseGAN(nn.Module):
             raise MotionGenError("posegan: learned_plate needs generator: warp, plate: false and a weight >= 0")
         if cfg.limb_warp and (cfg.generator != "warp" or not cfg.ref_pose or cfg.learned_plate):
             raise MotionGenError("posegan: limb_warp needs generator: warp and ref_pose, and no learned_plate")
+        if cfg.plate_vacated and not (cfg.limb_warp and cfg.plate):
+            raise MotionGenError("posegan: plate_vacated needs limb_warp and plate")
         if cfg.limb_blend not in ("colours", "coordinates"):
             raise MotionGenError(f"posegan: limb_blend must be 'colours' or 'coordinates', not {cfg.limb_blend!r}")
         self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
@@ -415,7 +425,12 @@ class PoseGAN(nn.Module):
             return torch.tanh(out), None
         if c.limb_warp:  # three sources: the flow's warp, the moved parts, the residual (and the plate)
             flow, residual = out[:, :2], torch.tanh(out[:, 5:8])
-            masks = torch.softmax(torch.cat([out[:, 2:5], out[:, 8:9]], 1) if c.plate else out[:, 2:5], 1)
+            logits = torch.cat([out[:, 2:5], out[:, 8:9]], 1) if c.plate else out[:, 2:5]
+            if c.plate_vacated:  # the plate's logit held down outside the place the body left
+                size = ref.shape[-1]
+                vacated = person_region(ref_pose, self.bones, size) * (1 - person_region(pose, self.bones, size, 0))
+                logits = torch.cat([logits[:, :3], logits[:, 3:] - 1e4 * (1 - vacated)], 1)
+            masks = torch.softmax(logits, 1)
             warped = self._flow_warp(ref, flow)
             frame = masks[:, :1] * warped + masks[:, 1:2] * limbs + masks[:, 2:3] * residual
             return (frame + masks[:, 3:4] * self._plate(ref, ref_pose) if c.plate else frame), None
