@@ -3,7 +3,8 @@ paper's size (64 filters, 9 blocks, 7x7 first layer), the issue's lighter refere
 first shipped one (16 / 4, 7x7), the shipped one (warp, 16 / 4, 3x3) and the same with run 9's
 background plate, each rendering 30 frames
 of one reference image per call (one clip, as `motiongen video` does), best of `--repeat`; then the
-shipped size through `render_frames`, plain and with run 14's test-time mirroring.
+shipped size through `render_frames`, plain and with run 14's test-time mirroring, and the limb
+warp's (`video_weizmann_limb`) through it.
 Writes bench/results/video_speed.json.
 
     python bench/video_speed.py [--threads 2]
@@ -35,6 +36,9 @@ VARIANTS = {
     "warp 16 / 4, 3x3 stem, limb warp as skinning (run 17)": dict(
         filters=16, blocks=4, stem_kernel=3, generator="warp", limb_warp=True, limb_blend="coordinates"
     ),
+    "warp 16 / 4, 3x3 stem, limb warp, plate where the body left (run 20)": dict(
+        filters=16, blocks=4, stem_kernel=3, generator="warp", limb_warp=True, plate=True, plate_vacated=True
+    ),
 }
 
 
@@ -57,19 +61,24 @@ def main() -> None:
 
         def call(m=m):
             with torch.inference_mode():
-                m.render(ref.expand(args.frames, -1, -1, -1), pose, pose[:1].expand(args.frames, -1, -1))
+                m.render(ref, pose, pose[:1])  # one reference for every frame, as render_frames calls it
 
         call()
         best = timed(call, args.repeat)
         rows[name] = {"frames_per_s": round(args.frames / best, 1), "generator_params_M": round(params / 1e6, 3)}
         print(name, rows[name])
-    # the shipped size through render_frames (uint8 in and out, as `motiongen video`), plain and with
+    # the shipped sizes through render_frames (uint8 in and out, as `motiongen video`), plain and with
     # run 14's test-time mirroring (each frame made twice)
-    m = PoseGAN(PoseGANConfig(**VARIANTS["shipped: warp 16 / 4, 3x3 stem"]), bones, 0, sk.mirror_permutation).eval()
     img = ((ref[0].permute(1, 2, 0) + 1) * 127.5).round().byte().numpy()
-    for name, avg in (("shipped, render_frames", False), ("shipped, render_frames, mirror_average (run 14)", True)):
+    shipped = PoseGAN(PoseGANConfig(**VARIANTS["shipped: warp 16 / 4, 3x3 stem"]), bones, 0, sk.mirror_permutation)
+    limb = PoseGAN(
+        PoseGANConfig(**VARIANTS["warp 16 / 4, 3x3 stem, limb warp (run 16)"]), bones, 0, sk.mirror_permutation
+    )
+    for name, m, avg in (("shipped, render_frames", shipped.eval(), False),
+                         ("shipped, render_frames, mirror_average (run 14)", shipped, True),
+                         ("limb warp (video_weizmann_limb), render_frames", limb.eval(), False)):  # fmt: skip
 
-        def frames(avg=avg):
+        def frames(m=m, avg=avg):
             m.render_frames(img, pose[0].numpy(), pose.numpy(), mirror_average=avg)
 
         frames()

@@ -560,6 +560,13 @@ def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
     body = person_region(moved, MP.bones, 64, 0)[0, 0] > 0
     assert left.sum() > 50 and torch.allclose(out[0][:, left], plate[0][:, left], atol=1e-3)
     assert (out[0][:, body] - plate[0][:, body]).abs().mean() > 0.05
+    # one reference (batch 1) for a batch of target poses, as a video has: the same frames as the
+    # reference repeated, its maps drawn once
+    targets = torch.cat([pose, moved, pose + 3])
+    for model in (m, both, vac):
+        assert torch.equal(
+            model.render(img, targets, pose), model.render(img.expand(3, -1, -1, -1), targets, pose.expand(3, -1, -1))
+        )
     with pytest.raises(MotionGenError, match="plate_vacated needs"):
         PoseGAN(PoseGANConfig(**cfg, plate_vacated=True), MP.bones)
     with pytest.raises(MotionGenError, match="limb_warp"):

@@ -171,7 +171,8 @@ def limb_warp(image: torch.Tensor, ref_pose: torch.Tensor, pose: torch.Tensor, b
     outside every part the image is the reference's own (Siarohin et al. 2018's deformable skips).
     With `blend` "coordinates" the parts' source points are blended instead of their colours, as
     linear blend skinning blends bones' transforms: one sample per pixel, not one per part."""
-    B, _, H, W = image.shape
+    B, (_, _, H, W) = pose.shape[0], image.shape  # `image` and `ref_pose` may be one (batch 1) for every pose
+    image = image.expand(B, -1, -1, -1)
     i, j = [a for a, _ in bones], [b for _, b in bones]
     L = len(bones)
     ta, tb, ra, rb = pose[:, i], pose[:, j], ref_pose[:, i], ref_pose[:, j]  # (B, L, 2) pixels
@@ -387,7 +388,7 @@ class PoseGAN(nn.Module):
                 out = []
                 for i in range(0, len(clip), 64):
                     p = torch.tensor(poses[i : i + 64, :, :2])
-                    frames = self.render(ref.expand(len(p), -1, -1, -1), p, rp.expand(len(p), -1, -1))
+                    frames = self.render(ref, p, rp)
                     out.append(self.critic().forward_all(frames)[0])
                 seqs.append(F.pad(torch.cat(out), (0, 1)).numpy())  # (x, y, 0) pixels, as the real poses
         pose_ds = MotionDataset(seqs, ds.actions, ds.action_names, ds.skeleton, ds.fps, list(ds.names), ds.source)
@@ -405,22 +406,25 @@ class PoseGAN(nn.Module):
         return self.config.learned_plate > 0
 
     def render(self, ref: torch.Tensor, pose: torch.Tensor, ref_pose: torch.Tensor | None = None) -> torch.Tensor:
-        """Frames (B, 3, H, W) in [-1, 1] of the person in `ref` (B, 3, H, W) in poses (B, J, 2)."""
+        """Frames (B, 3, H, W) in [-1, 1] of the person in `ref` (B, 3, H, W) in poses (B, J, 2).
+        `ref` and `ref_pose` may instead hold one reference (batch 1) for every frame, as a video
+        has: its maps are then drawn once, not once per frame (the same frames)."""
         return self._render(ref, pose, ref_pose)[0]
 
     def _render(self, ref: torch.Tensor, pose: torch.Tensor, ref_pose: torch.Tensor | None = None):
         """The frames and, with `learned_plate`, the plate the generator painted (else None)."""
         c = self.config
-        target_maps = self.maps(pose)
-        x = [ref, target_maps]
+        B = pose.shape[0]
+        x = [ref.expand(B, -1, -1, -1), self.maps(pose)]
         if c.ref_pose:
             if ref_pose is None:
                 raise MotionGenError("posegan: this model also needs the reference image's pose")
-            x.append(self.maps(ref_pose))
+            x.append(self.maps(ref_pose).expand(B, -1, -1, -1))
         if c.limb_warp:
             limbs = limb_warp(ref, ref_pose.float(), pose.float(), self.bones, c.limb_warp_width, c.limb_blend)[0]
             x.append(limbs)
         out = self.generator(torch.cat(x, 1))
+        full_ref = x[0]
         if c.generator == "resnet":
             return torch.tanh(out), None
         if c.limb_warp:  # three sources: the flow's warp, the moved parts, the residual (and the plate)
@@ -431,11 +435,11 @@ class PoseGAN(nn.Module):
                 vacated = person_region(ref_pose, self.bones, size) * (1 - person_region(pose, self.bones, size, 0))
                 logits = torch.cat([logits[:, :3], logits[:, 3:] - 1e4 * (1 - vacated)], 1)
             masks = torch.softmax(logits, 1)
-            warped = self._flow_warp(ref, flow)
+            warped = self._flow_warp(full_ref, flow)
             frame = masks[:, :1] * warped + masks[:, 1:2] * limbs + masks[:, 2:3] * residual
             return (frame + masks[:, 3:4] * self._plate(ref, ref_pose) if c.plate else frame), None
         flow, mask, residual = out[:, :2], torch.sigmoid(out[:, 2:3]), torch.tanh(out[:, 3:6])
-        warped = self._flow_warp(ref, flow)
+        warped = self._flow_warp(full_ref, flow)
         if c.plate:
             b = torch.sigmoid(out[:, 6:7])
             residual = b * self._plate(ref, ref_pose) + (1 - b) * residual
@@ -491,7 +495,7 @@ class PoseGAN(nn.Module):
         out = []
         for i in range(0, len(poses), batch):
             p = torch.tensor(poses[i : i + batch, :, :2], dtype=torch.float32)
-            out.append(self.render(r.expand(len(p), -1, -1, -1), p, rp.expand(len(p), -1, -1)))
+            out.append(self.render(r, p, rp))
         return torch.cat(out)
 
     def generate(self, batch: dict) -> torch.Tensor:
