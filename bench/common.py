@@ -26,6 +26,18 @@ def timed(fn, repeat: int = 3) -> float:
     return best
 
 
+def timed_rounds(fns: dict, rounds: int = 7) -> dict:
+    """Wall times in seconds of each of `fns` (name -> callable), called in turn, one call each per
+    round, `rounds` rounds: a slow spell of the machine then falls on every row alike, not on one."""
+    times = {name: [] for name in fns}
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            t = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t)
+    return times
+
+
 def machine() -> dict:
     import torch
 

@@ -2,9 +2,11 @@
 paper's size (64 filters, 9 blocks, 7x7 first layer), the issue's lighter reference (32 / 6), the
 first shipped one (16 / 4, 7x7), the shipped one (warp, 16 / 4, 3x3) and the same with run 9's
 background plate, each rendering 30 frames
-of one reference image per call (one clip, as `motiongen video` does), best of `--repeat`; then the
+of one reference image per call (one clip, as `motiongen video` does); then the
 shipped size through `render_frames`, plain and with run 14's test-time mirroring, and the limb
-warp's (`video_weizmann_limb`) through it.
+warp's (`video_weizmann_limb`) through it. The rows are called in turn, one call each per round
+(`--rounds`), and each row reports its median over the rounds (and its best and worst), so a slow
+spell of the machine falls on every row alike.
 Writes bench/results/video_speed.json.
 
     python bench/video_speed.py [--threads 2]
@@ -14,8 +16,9 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
 import torch
-from common import timed, write
+from common import timed_rounds, write
 
 from motiongen.models.posegan import PoseGAN, PoseGANConfig
 from motiongen.skeleton import builtin_skeleton
@@ -46,7 +49,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--frames", type=int, default=30)
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--rounds", type=int, default=7, help="rounds; each calls every row once, in turn")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     sk = builtin_skeleton("mediapipe15")
@@ -54,19 +57,16 @@ def main() -> None:
     g = torch.Generator().manual_seed(0)
     ref = torch.rand(1, 3, 64, 64, generator=g) * 2 - 1
     pose = torch.rand(args.frames, 15, 2, generator=g) * 40 + 12
-    rows = {}
+    calls, params = {}, {}
     for name, kw in VARIANTS.items():
         m = PoseGAN(PoseGANConfig(**kw), bones).eval()
-        params = sum(p.numel() for p in m.generator.parameters())
+        params[name] = round(sum(p.numel() for p in m.generator.parameters()) / 1e6, 3)
 
         def call(m=m):
             with torch.inference_mode():
                 m.render(ref, pose, pose[:1])  # one reference for every frame, as render_frames calls it
 
-        call()
-        best = timed(call, args.repeat)
-        rows[name] = {"frames_per_s": round(args.frames / best, 1), "generator_params_M": round(params / 1e6, 3)}
-        print(name, rows[name])
+        calls[name] = call
     # the shipped sizes through render_frames (uint8 in and out, as `motiongen video`), plain and with
     # run 14's test-time mirroring (each frame made twice)
     img = ((ref[0].permute(1, 2, 0) + 1) * 127.5).round().byte().numpy()
@@ -81,12 +81,20 @@ def main() -> None:
         def frames(m=m, avg=avg):
             m.render_frames(img, pose[0].numpy(), pose.numpy(), mirror_average=avg)
 
-        frames()
-        best = timed(frames, args.repeat)
-        rows[name] = {"frames_per_s": round(args.frames / best, 1)}
+        calls[name] = frames
+    for call in calls.values():  # warm-up
+        call()
+    rows = {}
+    for name, t in timed_rounds(calls, args.rounds).items():
+        fps = sorted(args.frames / x for x in t)
+        rows[name] = {"frames_per_s": round(float(np.median(fps)), 1), "frames_per_s_best": round(fps[-1], 1),
+                      "frames_per_s_worst": round(fps[0], 1)}  # fmt: skip
+        if name in params:
+            rows[name]["generator_params_M"] = params[name]
         print(name, rows[name])
-    write("video_speed", {"frames_per_call": args.frames, "image_size": 64, "rows": rows,
-                          "note": "weights untrained (speed does not depend on them); the pose maps' drawing included"})  # fmt: skip
+    write("video_speed", {"frames_per_call": args.frames, "image_size": 64, "rounds": args.rounds, "rows": rows,
+                          "note": "frames_per_s: the median over rounds, each round calling every row once in turn; "
+                                  "weights untrained (speed does not depend on them); the pose maps' drawing included"})  # fmt: skip
 
 
 if __name__ == "__main__":
