@@ -30,6 +30,7 @@ VARIANTS = {
     "resnet 16 / 4, 3x3 stem": dict(filters=16, blocks=4, stem_kernel=3, generator="resnet"),
     "warp 16 / 4, 7x7 stem": dict(filters=16, blocks=4, stem_kernel=7, generator="warp"),
     "shipped: warp 16 / 4, 3x3 stem": dict(filters=16, blocks=4, stem_kernel=3, generator="warp"),
+    "warp 32 / 6, 3x3 stem (run 21's size)": dict(filters=32, blocks=6, stem_kernel=3, generator="warp"),
     "warp 16 / 4, 3x3 stem, background plate (run 9, not shipped)": dict(
         filters=16, blocks=4, stem_kernel=3, generator="warp", plate=True
     ),
