@@ -579,3 +579,27 @@ def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
     train(resolve_config(tiny, [f"train.out_dir={tmp_path}/a", *recipe], None), dataset=ds, quiet=True)
     a, _ = load_checkpoint(tmp_path / "a")
     assert_interrupted_resume_is_exact(a, resolve_config(tiny, [f"train.out_dir={tmp_path}/b", *recipe], None), ds)
+
+
+def test_face_weight_is_the_l1_inside_a_disc_about_the_head():
+    """`face_weight`: the L1 to the target frame averaged over a disc about the target head joint;
+    zero where the fake's face is the target's, whatever the rest of the frame; a joint outside
+    the skeleton is refused."""
+    from motiongen.models.posegan import disc_mask
+
+    disc = disc_mask(torch.tensor([[32.0, 20.0]]), 4.0, 64)
+    assert (
+        disc.shape == (1, 1, 64, 64) and 45 <= disc.sum() <= 53 and disc[0, 0, 19, 31] == 1 and disc[0, 0, 30, 31] == 0
+    )
+    m = PoseGAN(PoseGANConfig(filters=4, blocks=1, disc_filters=4, gan_weight=0.0, face_weight=5.0), MP.bones)
+    torch.manual_seed(0)
+    pose = torch.rand(2, 15, 2) * 40 + 12
+    target = torch.rand(2, 3, 64, 64) * 2 - 1
+    face = disc_mask(pose[:, 8], 4.0, 64)
+    fake = target * face + (1 - face) * (torch.rand(2, 3, 64, 64) * 2 - 1)
+    batch = {"target": target, "pose": pose}
+    assert m.generator_losses(batch, fake)["face"].item() == pytest.approx(0.0, abs=1e-7)
+    shifted = fake + 0.5 * face
+    assert m.generator_losses(batch, shifted)["face"].item() == pytest.approx(2.5, rel=1e-5)
+    with pytest.raises(MotionGenError, match="face_joint"):
+        PoseGAN(PoseGANConfig(filters=4, blocks=1, face_weight=1.0, face_joint=15), MP.bones)

@@ -87,6 +87,13 @@ class PoseGANConfig:
     limb_width: float = 1.0  # limb maps' std across the bone, pixels
     gan_weight: float = 1.0
     pixel_weight: float = 10.0  # Eq. 14's L1 to the real target frame
+    # beyond the paper: times the L1 to the real target frame inside a disc of `face_radius` pixels
+    # about the target pose's `face_joint` (mediapipe15's head), averaged over the disc: MediaPipe's
+    # detector finds a person by the face, and a real face alone lifts a blurred person's detection
+    # (docs/experiments.md, the video GAN's run 21)
+    face_weight: float = 0.0
+    face_joint: int = 8
+    face_radius: float = 4.0
     ssim_weight: float = 0.0  # beyond the paper: times 1 - SSIM to the real target frame (L1 + SSIM, Zhao et al. 2017)
     # beyond the paper: times the L1 between the discriminator's inner features of the fake and of
     # the real target frame, averaged over its four inner layers (pix2pixHD's feature matching,
@@ -127,6 +134,16 @@ def pose_maps(pose: torch.Tensor, bones: list[tuple[int, int]], size: int, sigma
     t = ((rx * abx + ry * aby) / (abx**2 + aby**2).clamp(min=1e-6)).clamp(0, 1)
     limbs = torch.exp(-((rx - t * abx) ** 2 + (ry - t * aby) ** 2) / (2 * width**2))
     return torch.cat([joints, limbs], 1)
+
+
+def disc_mask(centre: torch.Tensor, radius: float, size: int) -> torch.Tensor:
+    """(B, 1, size, size) in {0, 1}: the pixels whose centres lie within `radius` of `centre` (B, 2)."""
+    ax = torch.arange(size, dtype=centre.dtype, device=centre.device) + 0.5
+    dx, dy = (
+        ax.view(1, 1, 1, size) - centre[:, 0, None, None, None],
+        ax.view(1, 1, size, 1) - centre[:, 1, None, None, None],
+    )
+    return (dx**2 + dy**2 <= radius**2).to(centre.dtype)
 
 
 def fill_holes(image: torch.Tensor, hole: torch.Tensor, levels: int = 6) -> torch.Tensor:
@@ -276,6 +293,8 @@ class PoseGAN(nn.Module):
             raise MotionGenError("posegan: learned_plate needs generator: warp, plate: false and a weight >= 0")
         if cfg.limb_warp and (cfg.generator != "warp" or not cfg.ref_pose or cfg.learned_plate):
             raise MotionGenError("posegan: limb_warp needs generator: warp and ref_pose, and no learned_plate")
+        if cfg.face_weight < 0 or not 0 <= cfg.face_joint < max(max(b) for b in bones) + 1:
+            raise MotionGenError("posegan: face_weight >= 0 and face_joint one of the skeleton's joints")
         if cfg.plate_vacated and not (cfg.limb_warp and cfg.plate):
             raise MotionGenError("posegan: plate_vacated needs limb_warp and plate")
         if cfg.limb_blend not in ("colours", "coordinates"):
@@ -548,6 +567,10 @@ class PoseGAN(nn.Module):
                 raise MotionGenError("posegan: learned_plate's loss needs the batch that generate() made its fake of")
             plate = batch["_plate"]
             losses["plate"] = c.learned_plate * (plate - batch["background"]).abs().mean()
+        if c.face_weight > 0:
+            face = disc_mask(batch["pose"][:, c.face_joint], c.face_radius, fake.shape[-1])
+            err = ((fake - batch["target"]).abs() * face).sum((1, 2, 3)) / (3 * face.sum((1, 2, 3))).clamp(min=1)
+            losses["face"] = c.face_weight * err.mean()
         if c.ssim_weight > 0:  # on [0, 1] frames, as the metric reads uint8 ones (SSIM is not shift-invariant)
             losses["ssim"] = c.ssim_weight * (1 - ssim_index((fake + 1) / 2, (batch["target"] + 1) / 2, 1.0)).mean()
         if c.gan_weight > 0 or c.feature_weight > 0:  # one discriminator pass of the fake serves both terms
