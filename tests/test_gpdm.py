@@ -94,7 +94,8 @@ def test_project_lands_near_its_pose_and_nearest_on_a_trajectory(fitted):
     y = torch.tensor(circle_sequences(1, 6, seed=5)[0], dtype=F64) * 1.3  # another body's poses
     dims = torch.ones(9, dtype=torch.bool)
     near, proj = m.project(y, dims, steps=0), m.project(y, dims)
-    assert bool((torch.cdist(near, m.X_).min(1).values == 0).all())  # on the fitted trajectories
+    exact = "donot_use_mm_for_euclid_dist"  # the matrix-product form rounds an exact match to ~1e-8
+    assert bool((torch.cdist(near, m.X_, compute_mode=exact).min(1).values == 0).all())  # on the fitted trajectories
     assert float(m._pose_nll(y, proj, dims).sum()) <= float(m._pose_nll(y, near, dims).sum()) + 1e-9
     assert float(torch.cdist(proj, m.X_).min(1).values.max()) > 0  # it moved off them
 
