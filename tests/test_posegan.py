@@ -567,6 +567,17 @@ def test_limb_warp_moves_each_part_with_its_bone(tmp_path):
         assert torch.equal(
             model.render(img, targets, pose), model.render(img.expand(3, -1, -1, -1), targets, pose.expand(3, -1, -1))
         )
+    # limb_parts "head": only the part about the bone that ends at the head is moved; far from the
+    # head the moved image is the reference itself
+    head = PoseGAN(PoseGANConfig(**cfg, limb_parts="head"), MP.bones).eval()
+    assert head.limb_bones == [(7, 8)]
+    moved_head, cover = limb_warp(img, pose, moved, head.limb_bones, 2.5)
+    near = person_region(moved[:, [7, 8]], [(0, 1)], 64, 8) + person_region(pose[:, [7, 8]], [(0, 1)], 64, 8)
+    far = near[0, 0] == 0
+    assert far.sum() > 2000 and torch.allclose(moved_head[0][:, far], img[0][:, far], atol=1e-3)
+    assert head.render(img, targets, pose).shape == (3, 3, 64, 64)
+    with pytest.raises(MotionGenError, match="limb_parts"):
+        PoseGAN(PoseGANConfig(**cfg, limb_parts="arms"), MP.bones)
     with pytest.raises(MotionGenError, match="plate_vacated needs"):
         PoseGAN(PoseGANConfig(**cfg, plate_vacated=True), MP.bones)
     with pytest.raises(MotionGenError, match="limb_warp"):

@@ -78,6 +78,10 @@ class PoseGANConfig:
     # the target's is not (both regions read off the two poses, not learned), so the body cannot come
     # from it (run 20)
     plate_vacated: bool = False
+    # with `limb_warp`: "head" moves only the part about the bone that ends at `face_joint` (the
+    # neck to the head), the face MediaPipe's detector looks for, and leaves the rest to the warp
+    # and the residual (run 23); "all": every bone's part
+    limb_parts: Literal["all", "head"] = "all"
     limb_warp_width: float = 2.5  # the parts' soft masks: std across each bone, pixels (the torso's: twice)
     # "colours": each part sampled and the colours blended (run 16); "coordinates": the parts' source
     # points blended, one sample per pixel, as linear blend skinning (run 17)
@@ -295,6 +299,10 @@ class PoseGAN(nn.Module):
             raise MotionGenError("posegan: limb_warp needs generator: warp and ref_pose, and no learned_plate")
         if cfg.face_weight < 0 or not 0 <= cfg.face_joint < max(max(b) for b in bones) + 1:
             raise MotionGenError("posegan: face_weight >= 0 and face_joint one of the skeleton's joints")
+        if cfg.limb_parts not in ("all", "head") or (
+            cfg.limb_parts == "head" and not any(b == cfg.face_joint for _, b in bones)
+        ):
+            raise MotionGenError("posegan: limb_parts is all or head (head: a bone must end at face_joint)")
         if cfg.plate_vacated and not (cfg.limb_warp and cfg.plate):
             raise MotionGenError("posegan: plate_vacated needs limb_warp and plate")
         if cfg.limb_blend not in ("colours", "coordinates"):
@@ -302,6 +310,8 @@ class PoseGAN(nn.Module):
         self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
         self.mirror = mirror  # joint j of a mirrored frame is joint mirror[j] of the frame (None: unknown)
         self.num_joints = max(max(b) for b in self.bones) + 1
+        # the bones whose parts `limb_warp` moves
+        self.limb_bones = self.bones if cfg.limb_parts == "all" else [b for b in self.bones if b[1] == cfg.face_joint]
         maps = self.num_joints + len(self.bones)
         cin = 3 + maps * (2 if cfg.ref_pose else 1) + 3 * int(cfg.limb_warp)
         # warp: flow (2), mask (1); plate: b (1); learned_plate: the plate's colours (3) and b (1);
@@ -440,7 +450,7 @@ class PoseGAN(nn.Module):
                 raise MotionGenError("posegan: this model also needs the reference image's pose")
             x.append(self.maps(ref_pose).expand(B, -1, -1, -1))
         if c.limb_warp:
-            limbs = limb_warp(ref, ref_pose.float(), pose.float(), self.bones, c.limb_warp_width, c.limb_blend)[0]
+            limbs = limb_warp(ref, ref_pose.float(), pose.float(), self.limb_bones, c.limb_warp_width, c.limb_blend)[0]
             x.append(limbs)
         out = self.generator(torch.cat(x, 1))
         full_ref = x[0]
