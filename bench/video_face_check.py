@@ -18,6 +18,7 @@ from common import data_root, write
 
 from motiongen.data import load_dataset
 from motiongen.metrics.video import cases, pose_errors
+from motiongen.models.posegan import disc_mask
 from motiongen.models.registry import load_checkpoint
 
 DISCS = {"as made": None, "real face": 8, "real pelvis (control)": 0}  # mediapipe15's head and pelvis
@@ -33,16 +34,14 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     model = load_checkpoint(args.checkpoint)[0].eval()
     test = load_dataset(data_root() / "weizmann", "video", split=args.split)
-    yy, xx = np.mgrid[0:64, 0:64] + 0.5
     shares = {name: [] for name in DISCS}
     for c in cases(test):
         made = model.render_frames(c.ref, c.ref_pose, c.poses)
         for name, joint in DISCS.items():
-            frames = made.copy()
+            frames = made
             if joint is not None:
-                for i, p in enumerate(c.poses):
-                    disc = (xx - p[joint, 0]) ** 2 + (yy - p[joint, 1]) ** 2 <= args.radius**2
-                    frames[i][disc] = c.real[i][disc]
+                disc = disc_mask(torch.tensor(c.poses[:, joint]), args.radius, made.shape[1])[:, 0, :, :, None].bool()
+                frames = np.where(disc.numpy(), c.real, made)
             err = pose_errors(frames, c.poses)
             shares[name].append((float(np.isfinite(err).mean()), float(np.mean(np.nan_to_num(err, nan=np.inf) <= 2))))
     rows = {name: {"found": round(float(np.mean([a for a, _ in v])), 3), "within_2px": round(float(np.mean([b for _, b in v])), 3)}

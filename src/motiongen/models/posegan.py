@@ -192,8 +192,8 @@ def limb_warp(image: torch.Tensor, ref_pose: torch.Tensor, pose: torch.Tensor, b
     outside every part the image is the reference's own (Siarohin et al. 2018's deformable skips).
     With `blend` "coordinates" the parts' source points are blended instead of their colours, as
     linear blend skinning blends bones' transforms: one sample per pixel, not one per part."""
-    B, (_, _, H, W) = pose.shape[0], image.shape  # `image` and `ref_pose` may be one (batch 1) for every pose
-    image = image.expand(B, -1, -1, -1)
+    B, (H, W) = pose.shape[0], image.shape[-2:]
+    image = image.expand(B, -1, -1, -1)  # `image` and `ref_pose` may be one (batch 1) for every pose
     i, j = [a for a, _ in bones], [b for _, b in bones]
     L = len(bones)
     ta, tb, ra, rb = pose[:, i], pose[:, j], ref_pose[:, i], ref_pose[:, j]  # (B, L, 2) pixels
@@ -444,7 +444,8 @@ class PoseGAN(nn.Module):
         """The frames and, with `learned_plate`, the plate the generator painted (else None)."""
         c = self.config
         B = pose.shape[0]
-        x = [ref.expand(B, -1, -1, -1), self.maps(pose)]
+        full_ref = ref.expand(B, -1, -1, -1)  # a view: one reference (batch 1) serves every pose
+        x = [full_ref, self.maps(pose)]
         if c.ref_pose:
             if ref_pose is None:
                 raise MotionGenError("posegan: this model also needs the reference image's pose")
@@ -453,25 +454,27 @@ class PoseGAN(nn.Module):
             limbs = limb_warp(ref, ref_pose.float(), pose.float(), self.limb_bones, c.limb_warp_width, c.limb_blend)[0]
             x.append(limbs)
         out = self.generator(torch.cat(x, 1))
-        full_ref = x[0]
         if c.generator == "resnet":
             return torch.tanh(out), None
         if c.limb_warp:  # three sources: the flow's warp, the moved parts, the residual (and the plate)
             flow, residual = out[:, :2], torch.tanh(out[:, 5:8])
-            logits = torch.cat([out[:, 2:5], out[:, 8:9]], 1) if c.plate else out[:, 2:5]
-            if c.plate_vacated:  # the plate's logit held down outside the place the body left
-                size = ref.shape[-1]
-                vacated = person_region(ref_pose, self.bones, size) * (1 - person_region(pose, self.bones, size, 0))
-                logits = torch.cat([logits[:, :3], logits[:, 3:] - 1e4 * (1 - vacated)], 1)
+            logits = out[:, 2:5]
+            if c.plate:  # a fourth logit: the reference's person (`hole`) filled from around it
+                hole = person_region(ref_pose, self.bones, ref.shape[-1])
+                plate_logit = out[:, 8:9]
+                if c.plate_vacated:  # held down outside the place the body left
+                    plate_logit = plate_logit - 1e4 * (
+                        1 - hole * (1 - person_region(pose, self.bones, ref.shape[-1], 0))
+                    )
+                logits = torch.cat([logits, plate_logit], 1)
             masks = torch.softmax(logits, 1)
-            warped = self._flow_warp(full_ref, flow)
-            frame = masks[:, :1] * warped + masks[:, 1:2] * limbs + masks[:, 2:3] * residual
-            return (frame + masks[:, 3:4] * self._plate(ref, ref_pose) if c.plate else frame), None
+            frame = masks[:, :1] * self._flow_warp(full_ref, flow) + masks[:, 1:2] * limbs + masks[:, 2:3] * residual
+            return (frame + masks[:, 3:4] * self._plate(ref, hole) if c.plate else frame), None
         flow, mask, residual = out[:, :2], torch.sigmoid(out[:, 2:3]), torch.tanh(out[:, 3:6])
         warped = self._flow_warp(full_ref, flow)
         if c.plate:
             b = torch.sigmoid(out[:, 6:7])
-            residual = b * self._plate(ref, ref_pose) + (1 - b) * residual
+            residual = b * self._plate(ref, person_region(ref_pose, self.bones, ref.shape[-1])) + (1 - b) * residual
         plate = None
         if self.config.learned_plate > 0:
             plate, b = torch.tanh(out[:, 6:9]), torch.sigmoid(out[:, 9:10])
@@ -479,9 +482,10 @@ class PoseGAN(nn.Module):
         return mask * warped + (1 - mask) * residual, plate
 
     @torch.no_grad()
-    def _plate(self, ref: torch.Tensor, ref_pose: torch.Tensor) -> torch.Tensor:
-        """`plate`: the reference with its person's region, read off `ref_pose`, filled from around it."""
-        return background_plate(ref, ref_pose, self.bones)
+    def _plate(self, ref: torch.Tensor, hole: torch.Tensor) -> torch.Tensor:
+        """`plate`: the reference with its person's region (`hole`, from `person_region`) filled from
+        around it, as `background_plate` makes it."""
+        return fill_holes(ref, hole.to(ref.dtype))
 
     @staticmethod
     def _flow_warp(ref: torch.Tensor, flow: torch.Tensor) -> torch.Tensor:
