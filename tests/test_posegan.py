@@ -88,6 +88,19 @@ def test_a_video_model_is_not_a_motion_generator(tmp_path, capsys):
     assert "not a generator" in capsys.readouterr().err
 
 
+def test_the_default_video_model_is_shipped_and_is_the_commands_default():
+    import inspect
+
+    from motiongen import DEFAULT_VIDEO_MODEL, demo, pipeline
+    from motiongen.cli import build_parser
+
+    model, meta = load_checkpoint(DEFAULT_VIDEO_MODEL)
+    assert isinstance(model, PoseGAN) and model.config.limb_warp  # run 18's weights
+    assert inspect.signature(pipeline.make_video).parameters["video_checkpoint"].default == DEFAULT_VIDEO_MODEL
+    assert inspect.signature(demo.make_demo).parameters["video_checkpoint"].default == DEFAULT_VIDEO_MODEL
+    assert build_parser().parse_args(["video", "--image", "x.png"]).checkpoint == DEFAULT_VIDEO_MODEL
+
+
 def test_video_command_bad_input_is_one_line(tmp_path, capsys):
     import imageio.v3 as iio
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motiongen import DEFAULT_GENERATOR
+from motiongen import DEFAULT_GENERATOR, DEFAULT_VIDEO_MODEL
 from motiongen.api import bvh_file_names, load_pretrained, write_samples
 from motiongen.errors import MotionGenError
 from motiongen.paths import Outputs, child
@@ -123,7 +123,7 @@ def make_demo(
     length: int = 60,
     long_checkpoint: str | None = "glocal_humanact12",
     long_seconds: float = 20.0,
-    video_checkpoint: str | None = "video_weizmann",
+    video_checkpoint: str | None = DEFAULT_VIDEO_MODEL,
     **options,
 ) -> Path:
     t0 = time.perf_counter()

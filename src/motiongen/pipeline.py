@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from motiongen import DEFAULT_VIDEO_MODEL
 from motiongen.errors import MotionGenError
 from motiongen.skeleton import builtin_skeleton
 
@@ -92,7 +93,7 @@ def make_video(
     seed: int = 0,
     poses: str | Path | None = None,
     motion: str | Path | None = None,
-    video_checkpoint: str = "video_weizmann",
+    video_checkpoint: str = DEFAULT_VIDEO_MODEL,
     motion_checkpoint: str = "gpdm_weizmann",
     mirror_average: bool = False,
 ) -> Video:

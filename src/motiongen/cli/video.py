@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from motiongen import DEFAULT_VIDEO_MODEL
 from motiongen.errors import MotionGenError
 from motiongen.paths import Outputs
 
@@ -153,7 +154,7 @@ def add_parsers(sub) -> None:
     vp0.add_argument("--motion", help="drive it with this 3D motion file, projected onto the 2D joints")
     vp0.add_argument("--out", default="video.mp4", help="the side-by-side video (pose | generated), .mp4 or .gif")
     vp0.add_argument("--gif", help="also a GIF of it")
-    vp0.add_argument("--checkpoint", default="video_weizmann", help="the video model")
+    vp0.add_argument("--checkpoint", default=DEFAULT_VIDEO_MODEL, help="the video model")
     vp0.add_argument("--motion-checkpoint", default="gpdm_weizmann", help="the 2D motion model (for --action)")
     vp0.add_argument("--mirror-average", action="store_true",
                      help="also make each frame mirrored and average the two: better images, half the speed")  # fmt: skip
@@ -172,7 +173,7 @@ def add_parsers(sub) -> None:
     ve = vid.add_parser(
         "evaluate", help="the video model on the held-out persons (DrNet's setup, the paper's measures)"
     )
-    ve.add_argument("--checkpoint", default="video_weizmann", help="the video model")
+    ve.add_argument("--checkpoint", default=DEFAULT_VIDEO_MODEL, help="the video model")
     ve.add_argument("--data", help="the Weizmann folder (default: MOTIONGEN_DATA/weizmann)")
     ve.add_argument("--frames", type=int, default=30, help="frames made after the reference (the 10th)")
     ve.add_argument("--action-net", default="videoaction_weizmann", help="the video action classifier ('' for none)")
