@@ -77,7 +77,8 @@ def main() -> None:
     )
     for name, m, avg in (("shipped, render_frames", shipped.eval(), False),
                          ("shipped, render_frames, mirror_average (run 14)", shipped, True),
-                         ("limb warp (video_weizmann_limb), render_frames", limb.eval(), False)):  # fmt: skip
+                         ("limb warp (video_weizmann_limb), render_frames", limb.eval(), False),
+                         ("limb warp, render_frames, mirror_average", limb, True)):  # fmt: skip
 
         def frames(m=m, avg=avg):
             m.render_frames(img, pose[0].numpy(), pose.numpy(), mirror_average=avg)
