@@ -1,16 +1,18 @@
 """The pose-guided video GAN: pose maps, training through the one Trainer (AdversarialStep, exact
 resume), checkpoints that record the video modality, and `motiongen video`'s bad input."""
 
+import inspect
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
-from motiongen.cli import main
+from motiongen import DEFAULT_VIDEO_MODEL, demo, pipeline
+from motiongen.cli import build_parser, main
 from motiongen.data.video import VideoDataset
 from motiongen.errors import MotionGenError
-from motiongen.models.posegan import PoseGAN, PoseGANConfig, pose_maps
+from motiongen.models.posegan import PoseGAN, PoseGANConfig, disc_mask, pose_maps
 from motiongen.models.registry import load_checkpoint
 from motiongen.skeleton import get_skeleton
 from motiongen.training.run import resolve_config, train
@@ -89,11 +91,6 @@ def test_a_video_model_is_not_a_motion_generator(tmp_path, capsys):
 
 
 def test_the_default_video_model_is_shipped_and_is_the_commands_default():
-    import inspect
-
-    from motiongen import DEFAULT_VIDEO_MODEL, demo, pipeline
-    from motiongen.cli import build_parser
-
     model, meta = load_checkpoint(DEFAULT_VIDEO_MODEL)
     assert isinstance(model, PoseGAN) and model.config.limb_warp  # run 18's weights
     assert inspect.signature(pipeline.make_video).parameters["video_checkpoint"].default == DEFAULT_VIDEO_MODEL
@@ -609,8 +606,6 @@ def test_face_weight_is_the_l1_inside_a_disc_about_the_head():
     """`face_weight`: the L1 to the target frame averaged over a disc about the target head joint;
     zero where the fake's face is the target's, whatever the rest of the frame; a joint outside
     the skeleton is refused."""
-    from motiongen.models.posegan import disc_mask
-
     disc = disc_mask(torch.tensor([[32.0, 20.0]]), 4.0, 64)
     assert (
         disc.shape == (1, 1, 64, 64) and 45 <= disc.sum() <= 53 and disc[0, 0, 19, 31] == 1 and disc[0, 0, 30, 31] == 0

@@ -297,21 +297,19 @@ class PoseGAN(nn.Module):
             raise MotionGenError("posegan: learned_plate needs generator: warp, plate: false and a weight >= 0")
         if cfg.limb_warp and (cfg.generator != "warp" or not cfg.ref_pose or cfg.learned_plate):
             raise MotionGenError("posegan: limb_warp needs generator: warp and ref_pose, and no learned_plate")
-        if cfg.face_weight < 0 or not 0 <= cfg.face_joint < max(max(b) for b in bones) + 1:
+        self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
+        self.num_joints = max(max(b) for b in self.bones) + 1
+        # the bones whose parts `limb_warp` moves
+        self.limb_bones = self.bones if cfg.limb_parts == "all" else [b for b in self.bones if b[1] == cfg.face_joint]
+        if cfg.face_weight < 0 or not 0 <= cfg.face_joint < self.num_joints:
             raise MotionGenError("posegan: face_weight >= 0 and face_joint one of the skeleton's joints")
-        if cfg.limb_parts not in ("all", "head") or (
-            cfg.limb_parts == "head" and not any(b == cfg.face_joint for _, b in bones)
-        ):
+        if cfg.limb_parts not in ("all", "head") or not self.limb_bones:
             raise MotionGenError("posegan: limb_parts is all or head (head: a bone must end at face_joint)")
         if cfg.plate_vacated and not (cfg.limb_warp and cfg.plate):
             raise MotionGenError("posegan: plate_vacated needs limb_warp and plate")
         if cfg.limb_blend not in ("colours", "coordinates"):
             raise MotionGenError(f"posegan: limb_blend must be 'colours' or 'coordinates', not {cfg.limb_blend!r}")
-        self.config, self.bones, self.num_persons = cfg, list(bones), num_persons
         self.mirror = mirror  # joint j of a mirrored frame is joint mirror[j] of the frame (None: unknown)
-        self.num_joints = max(max(b) for b in self.bones) + 1
-        # the bones whose parts `limb_warp` moves
-        self.limb_bones = self.bones if cfg.limb_parts == "all" else [b for b in self.bones if b[1] == cfg.face_joint]
         maps = self.num_joints + len(self.bones)
         cin = 3 + maps * (2 if cfg.ref_pose else 1) + 3 * int(cfg.limb_warp)
         # warp: flow (2), mask (1); plate: b (1); learned_plate: the plate's colours (3) and b (1);
