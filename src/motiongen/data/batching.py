@@ -68,10 +68,10 @@ class WindowBatcher:
     def __init__(
         self, clips: list[np.ndarray], actions: np.ndarray, skeleton: Skeleton, length: int, scale: float,
         mirror_prob: float, seed: int, device: str = "cpu", pad_mask: bool = False, chain_clips: bool = False,
-        chain_blend: int = 8, inner_starts: float = 0.0,
+        chain_blend: int = 8, inner_starts: float = 0.0, subactions: np.ndarray | None = None,
     ):  # fmt: skip
         self.clips = [c * scale for c in clips]
-        self.actions = actions
+        self.actions, self.subactions = actions, subactions
         self.skeleton, self.length, self.mirror_prob = skeleton, length, mirror_prob
         self.seed, self.device, self.pad_mask = seed, device, pad_mask
         self.chain_blend = chain_blend
@@ -112,6 +112,8 @@ class WindowBatcher:
         lo, hi = rank * batch_size // world, (rank + 1) * batch_size // world
         motion = torch.as_tensor(np.stack(windows[lo:hi]), dtype=torch.float32, device=self.device)
         batch = {"motion": motion, "action": torch.as_tensor(self.actions[index[lo:hi]], device=self.device)}
+        if self.subactions is not None:
+            batch["subaction"] = torch.as_tensor(self.subactions[index[lo:hi]], device=self.device)
         if self.pad_mask:  # which frames are the clip's own, not padding that repeats its last pose
             real = np.minimum(own[lo:hi], self.length)
             batch["mask"] = torch.as_tensor(np.arange(self.length)[None] < real[:, None], device=self.device)

@@ -39,11 +39,23 @@ class MotionDataset:
     names: list[str] = field(default_factory=list)  # clip ids, e.g. file stems
     source: str = ""
     skipped: list[tuple[str, str]] = field(default_factory=list)  # (file, reason) of skipped clips
+    # finer labels inside the actions, where the data has them (HumanAct12's 34 sub-classes):
+    # subactions (N,) index into subaction_names, each of which belongs to one action (subaction_parents)
+    subactions: np.ndarray | None = None
+    subaction_names: list[str] = field(default_factory=list)
+    subaction_parents: list[int] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self.actions = np.asarray(self.actions, dtype=np.int64)
         if len(self.clips) != len(self.actions):
             raise MotionGenError(f"{self.source}: {len(self.clips)} clips but {len(self.actions)} labels")
+        if self.subactions is not None:
+            self.subactions = np.asarray(self.subactions, dtype=np.int64)
+            parents = np.asarray(self.subaction_parents, dtype=np.int64)
+            if len(self.subactions) != len(self.actions) or len(parents) != len(self.subaction_names) or (
+                len(self.subactions) and not np.array_equal(parents[self.subactions], self.actions)
+            ):
+                raise MotionGenError(f"{self.source}: sub-action labels do not match the clips' actions")
         if not self.names:
             self.names = [str(i) for i in range(len(self.clips))]
 
@@ -67,7 +79,7 @@ class MotionDataset:
 
     def facts(self) -> dict:
         """What a model is built from and a checkpoint's config.json records about the data."""
-        return {
+        facts = {
             "modality": self.modality,
             "num_joints": self.skeleton.num_joints,
             "num_classes": self.num_classes,
@@ -76,6 +88,11 @@ class MotionDataset:
             "fps": self.fps,
             "source": Path(self.source).name,
         }
+        if self.subactions is not None:  # each sub-action: its action and how many clips it has
+            counts = np.bincount(self.subactions, minlength=len(self.subaction_names))
+            facts["subactions"] = [{"name": n, "action": int(p), "clips": int(c)}
+                                   for n, p, c in zip(self.subaction_names, self.subaction_parents, counts)]  # fmt: skip
+        return facts
 
     def batcher(self, length: int, scale: float, mirror: bool, seed: int, device: str = "cpu", pad_mask: bool = False,
                 chain_clips: bool = False, chain_blend: int = 8, inner_starts: float = 0.0):  # fmt: skip
@@ -83,7 +100,8 @@ class MotionDataset:
         from motiongen.data.batching import WindowBatcher
 
         return WindowBatcher(self.clips, self.actions, self.skeleton, length, scale, 0.5 if mirror else 0.0,
-                             seed, device, pad_mask, chain_clips, chain_blend, inner_starts)  # fmt: skip
+                             seed, device, pad_mask, chain_clips, chain_blend, inner_starts,
+                             self.subactions)  # fmt: skip
 
     def class_counts(self) -> np.ndarray:
         return np.bincount(self.actions, minlength=self.num_classes)
@@ -108,6 +126,9 @@ class MotionDataset:
             fps=self.fps,
             names=[self.names[i] for i in index],
             source=self.source,
+            subactions=None if self.subactions is None else self.subactions[index],
+            subaction_names=self.subaction_names,
+            subaction_parents=self.subaction_parents,
         )
 
     def summary(self) -> dict:

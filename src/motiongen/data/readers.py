@@ -64,7 +64,7 @@ def _finish(ds: MotionDataset) -> MotionDataset:
 def read_humanact12(path: str | Path, skip_bad: bool = False) -> MotionDataset:
     path = Path(path)
     _require_dir(path)
-    items = []
+    items, codes = [], {}
     for f in sorted(path.glob("*.npy")):
         m = _HUMANACT12_NAME.match(f.name)
         if m is None:
@@ -73,12 +73,16 @@ def read_humanact12(path: str | Path, skip_bad: bool = False) -> MotionDataset:
         if not 1 <= coarse <= len(HUMANACT12_ACTIONS):
             raise MotionGenError(f"{f}: action code A{m.group(1)}{m.group(2)} is not a HumanAct12 class")
         items.append((f, coarse - 1))
+        codes[f.stem] = m.group(1) + m.group(2)
     if not items:
         raise MotionGenError(f"{path}: no HumanAct12 clips (P..G..R..F....T....A....npy) in this folder")
     skel = get_skeleton("smpl24")
     clips, actions, names, skipped = _read_clips(items, lambda f: load_npy_clip(f, skel.num_joints), skip_bad)
+    sub_names = sorted({codes[n] for n in names})  # the fine sub-classes (A0101..A1202), in code order
     return _finish(
-        MotionDataset(clips, np.array(actions), list(HUMANACT12_ACTIONS), skel, skel.fps, names, str(path), skipped)
+        MotionDataset(clips, np.array(actions), list(HUMANACT12_ACTIONS), skel, skel.fps, names, str(path), skipped,
+                      subactions=np.array([sub_names.index(codes[n]) for n in names], dtype=np.int64),
+                      subaction_names=sub_names, subaction_parents=[int(c[:2]) - 1 for c in sub_names])  # fmt: skip
     )
 
 

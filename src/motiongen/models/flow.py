@@ -95,6 +95,7 @@ class FlowConfig:
     accel_weight: float = 0.0  # the same on the second difference (acceleration), which a seam shows in
     overlap: bool = False  # tokens read and write 2*patch frames, half shared with each neighbour: no seams
     cond_drop: float = 0.1  # share of windows trained without their action (for guidance)
+    subactions: bool = False  # condition on the data's sub-actions (HumanAct12's 34), drawn by their clips at sampling
     prefix_prob: float = 0.5  # share of windows trained knowing their first frames
     max_prefix: int = 30
     shortcut: bool = False  # train step sizes 1/2^k too (shortcut models), so 1-2 steps sample well
@@ -302,10 +303,13 @@ class MotionFlow(MotionGenerator):
 
     @classmethod
     def from_config(cls, cfg: FlowConfig, facts: dict) -> MotionFlow:
+        if cfg.subactions and not facts.get("subactions"):
+            raise MotionGenError("model.subactions: this data has no sub-action labels (HumanAct12's have)")
         return cls(cfg, facts["num_joints"], facts["num_classes"], Skeleton.from_dict(facts["skeleton"]),
-                   int(cfg.window or facts["length"]))  # fmt: skip
+                   int(cfg.window or facts["length"]), facts.get("subactions") if cfg.subactions else None)  # fmt: skip
 
-    def __init__(self, cfg: FlowConfig, num_joints: int, num_classes: int, skeleton: Skeleton, window: int):
+    def __init__(self, cfg: FlowConfig, num_joints: int, num_classes: int, skeleton: Skeleton, window: int,
+                 subactions: list[dict] | None = None):  # fmt: skip
         super().__init__()
         if cfg.width % cfg.heads or cfg.patch < 1 or window < cfg.patch:
             raise MotionGenError(f"model: width {cfg.width} must divide by heads {cfg.heads}, and the window "
@@ -316,6 +320,8 @@ class MotionFlow(MotionGenerator):
             raise MotionGenError(f"model.own_tails_depth must be in 1..16, not {cfg.own_tails_depth}")
         if cfg.adv_weight and not cfg.teacher:
             raise MotionGenError("model.adv_weight is a term of distillation: it needs model.teacher")
+        if cfg.adv_weight and subactions:
+            raise MotionGenError("model.adv_weight: the discriminator knows actions, not model.subactions")
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
         self.window, self.root = window, skeleton.root
         self.register_buffer("up", torch.tensor(skeleton.up, dtype=torch.float32), persistent=False)
@@ -331,7 +337,15 @@ class MotionFlow(MotionGenerator):
         else:
             self.embed = nn.Linear(P * (2 * D + 1), W)
         self.pos = nn.Parameter(0.02 * torch.randn(self.tokens, W))
-        self.action = nn.Embedding(num_classes + 1, W)  # the last row: no action (guidance)
+        # what a motion is conditioned on: its action, or with `subactions` its sub-action, which sampling
+        # draws for the action asked for in proportion to the sub-actions' training clips (`sub_prior`)
+        self.num_labels = len(subactions) if subactions else num_classes
+        if subactions:
+            prior = torch.zeros(num_classes, self.num_labels)
+            for i, sub in enumerate(subactions):
+                prior[int(sub["action"]), i] = float(sub["clips"])
+            self.register_buffer("sub_prior", prior / prior.sum(1, keepdim=True).clamp(min=1))
+        self.action = nn.Embedding(self.num_labels + 1, W)  # the last row: no action (guidance)
         self.time = nn.Sequential(nn.Linear(W, W), nn.SiLU(), nn.Linear(W, W))
         if cfg.shortcut:  # the step size's level k (d = 1/2^k); zero at first, so level K is plain flow
             self.step_size = nn.Embedding(cfg.shortcut_levels + 1, W)
@@ -386,9 +400,18 @@ class MotionFlow(MotionGenerator):
             y = self.out(h).reshape(B, N * P, D)[:, :T]
         return torch.where(known_mask[..., None], known, y)
 
-    def _cond(self, action: torch.Tensor, weights: torch.Tensor | None = None) -> torch.Tensor:
+    def _cond(self, action: torch.Tensor, weights: torch.Tensor | None = None, u: torch.Tensor | None = None):
+        """Conditions (B, W) for actions (B,), or for a blend of actions (weights (B, C)); with
+        `subactions`, a sub-action drawn by u (B,) uniform for each action (a blend: their prior's mean)."""
+        table = self.action.weight[: self.num_labels]
+        if self.num_labels != self.num_classes:
+            if weights is None:
+                cdf = self.sub_prior[action].cumsum(1)
+                sub = (cdf < u[:, None] * cdf[:, -1:]).sum(1).clamp(max=self.num_labels - 1)
+                return self.action(sub)
+            return weights.to(table.dtype) @ (self.sub_prior.to(table.dtype) @ table)
         if weights is not None:
-            return weights.to(self.action.weight.dtype) @ self.action.weight[: self.num_classes]
+            return weights.to(table.dtype) @ table
         return self.action(action)
 
     def normalize(self, motion: torch.Tensor) -> torch.Tensor:
@@ -421,6 +444,10 @@ class MotionFlow(MotionGenerator):
             self.stats_ready.fill_(True)
         with torch.no_grad():
             self.length_counts.index_put_((action, frames - 1), torch.ones(B, device=motion.device), accumulate=True)
+        if self.num_labels != self.num_classes:  # the label trained on (and distilled) is the sub-action
+            if "subaction" not in batch:
+                raise MotionGenError("model.subactions: the training batches carry no sub-action labels")
+            action = batch["subaction"]
         x = self.normalize(motion)
         # drawn first, distillation or not, so the recipes' random streams stay as they were trained
         t = torch.rand(B, device=x.device)
@@ -437,7 +464,7 @@ class MotionFlow(MotionGenerator):
     def _flow_loss(self, x, action, own, frames, t, xt, known_mask):
         cfg, B = self.config, len(x)
         drop = torch.rand(B, device=x.device) < cfg.cond_drop
-        cond = self.action(torch.where(drop, self.num_classes, action))
+        cond = self.action(torch.where(drop, self.num_labels, action))
         pred = self.denoise(xt, t, cond, x, known_mask, frames)
         w = (own & ~known_mask).to(x.dtype)
         n_sc = int(round(cfg.shortcut_share * B)) if cfg.shortcut else 0
@@ -559,7 +586,7 @@ class MotionFlow(MotionGenerator):
             from motiongen.models.registry import load_frozen
 
             net, _ = load_frozen(self.config.teacher, "MotionFlow", "flow: model.teacher")
-            if (net.num_joints, net.num_classes) != (self.num_joints, self.num_classes):
+            if (net.num_joints, net.num_classes, net.num_labels) != (self.num_joints, self.num_classes, self.num_labels):
                 raise MotionGenError(f"flow: model.teacher {self.config.teacher} is not a flow model of this "
                                      f"data's {self.num_joints} joints and {self.num_classes} actions")  # fmt: skip
             if not (torch.equal(net.mean, self.mean) and torch.equal(net.std, self.std)):
@@ -588,8 +615,11 @@ class MotionFlow(MotionGenerator):
     # ---- generation ------------------------------------------------------------------------------
     def make_noise(self, batch: int, length: int, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
         """All the randomness of `sample`: each frame's starting noise, and each motion's draw of its own length."""
-        return {"eps": torch.randn(batch, length, self.pose_dim, generator=generator),
-                "u": torch.rand(batch, generator=generator)}  # fmt: skip
+        noise = {"eps": torch.randn(batch, length, self.pose_dim, generator=generator),
+                 "u": torch.rand(batch, generator=generator)}  # fmt: skip
+        if self.num_labels != self.num_classes:  # drawn last and only here: other models' streams stay as they were
+            noise["sub"] = torch.rand(batch, generator=generator)
+        return noise
 
     def _flow(self, eps, cond, uncond, known, known_mask, frames, steps, guidance, root_guidance=None):
         """Integrate noise eps (B, T, D) to a clean motion in `steps` Euler steps (a shortcut model
@@ -644,7 +674,7 @@ class MotionFlow(MotionGenerator):
         if tuple(noise["eps"].shape[:2]) != (B, L):
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, frames), not {(B, L)}")
         eps = noise["eps"].to(dev) * temperature
-        cond = self._cond(action.to(dev), action_weights)
+        cond = self._cond(action.to(dev), action_weights, noise.get("sub", noise["u"]).to(dev))
         uncond = self.action.weight[-1].expand(B, -1) if _guided(guidance, root_guidance) else None
         frames = None
         if ends == "data" and L <= self.window:
