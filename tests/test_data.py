@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+import torch
 
 from conftest import random_motion
 from motiongen.data import load_dataset, load_motions, save_motions
@@ -18,6 +19,22 @@ def test_humanact12_reader(humanact12_dir):
     assert ds.action_index("sit") == 6 and ds.action_index("Turn steering wheel") == 8
     with pytest.raises(MotionGenError, match="unknown action 'fly'"):
         ds.action_index("fly")
+
+
+def test_humanact12_sub_actions_are_read_from_the_names_and_kept_by_subsets(humanact12_dir):
+    ds = load_dataset(humanact12_dir)
+    assert ds.subaction_names == ["0101", "0203", "0702"] and ds.subaction_parents == [0, 1, 6]
+    assert [ds.subaction_names[s] for s in ds.subactions] == [n[-4:] for n in ds.names]
+    assert ds.facts()["subactions"][1] == {"name": "0203", "action": 1, "clips": 3}
+    sub = ds.subset([8, 3])
+    assert (
+        list(sub.subactions) == list(ds.subactions[[8, 3]]) and sum(s["clips"] for s in sub.facts()["subactions"]) == 2
+    )
+    batch = ds.batcher(20, 1.0, False, 0)(0, 6)
+    assert torch.equal(torch.as_tensor(ds.subaction_parents)[batch["subaction"]], batch["action"])
+    with pytest.raises(MotionGenError, match="sub-action labels do not match"):
+        type(ds)(ds.clips, ds.actions, ds.action_names, ds.skeleton, ds.fps, subactions=ds.subactions[::-1],
+                 subaction_names=ds.subaction_names, subaction_parents=ds.subaction_parents)  # fmt: skip
 
 
 def test_cmu_reader(cmu_dir):

@@ -394,3 +394,40 @@ def test_temperature_scales_the_starting_noise():
                                                                       m.sample(a, 16, noise=noise, temperature=1.0))  # fmt: skip
     with pytest.raises(MotionGenError, match="temperature"):
         m.sample(a, 16, seed=0, temperature=-1.0)
+
+
+def _sub_model(**kw):
+    """Three actions, the first with two sub-actions of 3 and 1 clips, the others one each."""
+    subs = [{"name": "a1", "action": 0, "clips": 3}, {"name": "a2", "action": 0, "clips": 1},
+            {"name": "b", "action": 1, "clips": 2}, {"name": "c", "action": 2, "clips": 2}]  # fmt: skip
+    torch.manual_seed(0)
+    cfg = FlowConfig(width=32, layers=1, heads=2, max_prefix=6, context=4, subactions=True, **kw)
+    return MotionFlow(cfg, 24, 3, get_skeleton("smpl24"), 16, subs)
+
+
+def test_sub_actions_are_trained_on_and_drawn_by_their_clips():
+    m = _sub_model()
+    assert m.action.num_embeddings == 5 and torch.allclose(m.sub_prior[0], torch.tensor([0.75, 0.25, 0, 0]))
+    with pytest.raises(MotionGenError, match="no sub-action labels"):
+        m(_batch())
+    batch = {**_batch(), "subaction": torch.tensor([1, 2, 3, 0])}
+    _live(m).train()  # the label trained on is the sub-action
+    la = _loss(m, batch)
+    assert not torch.allclose(la, _loss(m, {**batch, "subaction": torch.tensor([0, 2, 3, 0])}))
+    m.eval()  # sampling action 0 draws sub-action 0 for u below 0.75 and 1 above it
+    u = torch.linspace(0.01, 0.99, 200)
+    cond = m._cond(torch.zeros(200, dtype=torch.long), None, u)
+    assert torch.equal(cond[u < 0.75], m.action.weight[0].expand(int((u < 0.75).sum()), -1))
+    assert torch.equal(cond[u > 0.75], m.action.weight[1].expand(int((u > 0.75).sum()), -1))
+    assert torch.equal(m._cond(torch.ones(3, dtype=torch.long), None, u[:3]), m.action.weight[2].expand(3, -1))
+    noise = m.make_noise(2, 16, torch.Generator().manual_seed(0))
+    assert set(noise) == {"eps", "u", "sub"} and set(_model().make_noise(2, 16)) == {"eps", "u"}
+    a = m.sample(torch.zeros(2, dtype=torch.long), 16, noise={**noise, "sub": torch.tensor([0.1, 0.1])})
+    b = m.sample(torch.zeros(2, dtype=torch.long), 16, noise={**noise, "sub": torch.tensor([0.9, 0.9])})
+    assert not torch.allclose(a, b)
+
+
+def test_sub_actions_need_data_that_has_them():
+    facts = {"num_joints": 24, "num_classes": 3, "skeleton": get_skeleton("smpl24").to_dict(), "length": 16}
+    with pytest.raises(MotionGenError, match="no sub-action labels"):
+        MotionFlow.from_config(FlowConfig(width=32, heads=2, subactions=True), facts)

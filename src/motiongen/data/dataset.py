@@ -52,8 +52,10 @@ class MotionDataset:
         if self.subactions is not None:
             self.subactions = np.asarray(self.subactions, dtype=np.int64)
             parents = np.asarray(self.subaction_parents, dtype=np.int64)
-            if len(self.subactions) != len(self.actions) or len(parents) != len(self.subaction_names) or (
-                len(self.subactions) and not np.array_equal(parents[self.subactions], self.actions)
+            if (
+                len(self.subactions) != len(self.actions)
+                or len(parents) != len(self.subaction_names)
+                or (len(self.subactions) and not np.array_equal(parents[self.subactions], self.actions))
             ):
                 raise MotionGenError(f"{self.source}: sub-action labels do not match the clips' actions")
         if not self.names:

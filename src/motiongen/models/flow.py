@@ -56,6 +56,10 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   the student is also trained to fool it (hinge loss), as ADD (Sauer et al. 2023) and DMD2 (Yin
   et al. 2024) do for images: the distillation keeps the student near the teacher's map, the
   discriminator pulls it toward the data. The model is then trained by `AdversarialStep`.
+- **Sub-actions (`subactions`).** Where the data labels finer classes inside its actions
+  (HumanAct12's 34 sub-classes), the model can be conditioned on those: sampling an action draws
+  one of its sub-actions in proportion to its training clips (`sub_prior`), so guidance points at
+  one movement, not at the mean of an action's several (docs/experiments.md, MotionFlow item 27).
 - **Classifier-free guidance** (Ho & Salimans 2022; MDM): the action is dropped from a share
   `cond_drop` of training windows; `guidance` w > 1 samples x^_u + w (x^_c - x^_u) (twice the work).
 - **Where clips end** (`ends`): "full" moves for every frame asked for; "data" draws each motion's
@@ -586,7 +590,8 @@ class MotionFlow(MotionGenerator):
             from motiongen.models.registry import load_frozen
 
             net, _ = load_frozen(self.config.teacher, "MotionFlow", "flow: model.teacher")
-            if (net.num_joints, net.num_classes, net.num_labels) != (self.num_joints, self.num_classes, self.num_labels):
+            sizes = (self.num_joints, self.num_classes, self.num_labels)
+            if (net.num_joints, net.num_classes, net.num_labels) != sizes:
                 raise MotionGenError(f"flow: model.teacher {self.config.teacher} is not a flow model of this "
                                      f"data's {self.num_joints} joints and {self.num_classes} actions")  # fmt: skip
             if not (torch.equal(net.mean, self.mean) and torch.equal(net.std, self.std)):
