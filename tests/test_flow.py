@@ -430,4 +430,4 @@ def test_sub_actions_are_trained_on_and_drawn_by_their_clips():
 def test_sub_actions_need_data_that_has_them():
     facts = {"num_joints": 24, "num_classes": 3, "skeleton": get_skeleton("smpl24").to_dict(), "length": 16}
     with pytest.raises(MotionGenError, match="no sub-action labels"):
-        MotionFlow.from_config(FlowConfig(width=32, heads=2, subactions=True), facts)
+        MotionFlow.from_config(FlowConfig(width=32, heads=2, max_prefix=6, subactions=True), facts)

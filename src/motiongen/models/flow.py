@@ -307,8 +307,6 @@ class MotionFlow(MotionGenerator):
 
     @classmethod
     def from_config(cls, cfg: FlowConfig, facts: dict) -> MotionFlow:
-        if cfg.subactions and not facts.get("subactions"):
-            raise MotionGenError("model.subactions: this data has no sub-action labels (HumanAct12's have)")
         return cls(cfg, facts["num_joints"], facts["num_classes"], Skeleton.from_dict(facts["skeleton"]),
                    int(cfg.window or facts["length"]), facts.get("subactions") if cfg.subactions else None)  # fmt: skip
 
@@ -324,7 +322,9 @@ class MotionFlow(MotionGenerator):
             raise MotionGenError(f"model.own_tails_depth must be in 1..16, not {cfg.own_tails_depth}")
         if cfg.adv_weight and not cfg.teacher:
             raise MotionGenError("model.adv_weight is a term of distillation: it needs model.teacher")
-        if cfg.adv_weight and subactions:
+        if cfg.subactions and not subactions:
+            raise MotionGenError("model.subactions: this data has no sub-action labels (HumanAct12's have)")
+        if cfg.subactions and cfg.adv_weight:
             raise MotionGenError("model.adv_weight: the discriminator knows actions, not model.subactions")
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
         self.window, self.root = window, skeleton.root
@@ -343,8 +343,8 @@ class MotionFlow(MotionGenerator):
         self.pos = nn.Parameter(0.02 * torch.randn(self.tokens, W))
         # what a motion is conditioned on: its action, or with `subactions` its sub-action, which sampling
         # draws for the action asked for in proportion to the sub-actions' training clips (`sub_prior`)
-        self.num_labels = len(subactions) if subactions else num_classes
-        if subactions:
+        self.num_labels = len(subactions) if cfg.subactions else num_classes
+        if cfg.subactions:
             prior = torch.zeros(num_classes, self.num_labels)
             for i, sub in enumerate(subactions):
                 prior[int(sub["action"]), i] = float(sub["clips"])
@@ -408,7 +408,7 @@ class MotionFlow(MotionGenerator):
         """Conditions (B, W) for actions (B,), or for a blend of actions (weights (B, C)); with
         `subactions`, a sub-action drawn by u (B,) uniform for each action (a blend: their prior's mean)."""
         table = self.action.weight[: self.num_labels]
-        if self.num_labels != self.num_classes:
+        if self.config.subactions:
             if weights is None:
                 cdf = self.sub_prior[action].cumsum(1)
                 sub = (cdf < u[:, None] * cdf[:, -1:]).sum(1).clamp(max=self.num_labels - 1)
@@ -448,7 +448,7 @@ class MotionFlow(MotionGenerator):
             self.stats_ready.fill_(True)
         with torch.no_grad():
             self.length_counts.index_put_((action, frames - 1), torch.ones(B, device=motion.device), accumulate=True)
-        if self.num_labels != self.num_classes:  # the label trained on (and distilled) is the sub-action
+        if cfg.subactions:  # the label trained on (and distilled) is the sub-action
             if "subaction" not in batch:
                 raise MotionGenError("model.subactions: the training batches carry no sub-action labels")
             action = batch["subaction"]
@@ -622,7 +622,7 @@ class MotionFlow(MotionGenerator):
         """All the randomness of `sample`: each frame's starting noise, and each motion's draw of its own length."""
         noise = {"eps": torch.randn(batch, length, self.pose_dim, generator=generator),
                  "u": torch.rand(batch, generator=generator)}  # fmt: skip
-        if self.num_labels != self.num_classes:  # drawn last and only here: other models' streams stay as they were
+        if self.config.subactions:  # drawn last and only here: other models' streams stay as they were
             noise["sub"] = torch.rand(batch, generator=generator)
         return noise
 
