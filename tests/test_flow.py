@@ -165,6 +165,31 @@ def test_root_guidance_guides_the_path_apart_from_the_pose():
         m.sample(a, 8, seed=0, root_guidance=-1.0)
 
 
+def test_guidance_in_an_interval_and_rescaled():
+    """guidance_from: steps at earlier flow times are the conditional prediction's alone (from 1: no
+    guidance at all); guidance_rescale: moves the guided prediction's spread, and keeps known frames."""
+    m = _live(_model())
+    a = torch.tensor([0, 1])
+    g2, g1 = m.sample(a, 8, seed=0, steps=4, guidance=2.0), m.sample(a, 8, seed=0, steps=4, guidance=1.0)
+    assert torch.equal(g2, m.sample(a, 8, seed=0, steps=4, guidance=2.0, guidance_from=0.0))
+    assert torch.equal(g1, m.sample(a, 8, seed=0, steps=4, guidance=2.0, guidance_from=0.9))
+    half = m.sample(a, 8, seed=0, steps=4, guidance=2.0, guidance_from=0.5)
+    assert not torch.allclose(half, g1) and not torch.allclose(half, g2)
+    x = m.sample(a, 8, seed=0, steps=1, guidance=3.0)
+    c = m.sample(a, 8, seed=0, steps=1, guidance=1.0)
+    r = m.sample(a, 8, seed=0, steps=1, guidance=3.0, guidance_rescale=1.0)
+    n = m.normalize  # one step: the rescaled motion's spread is the conditional prediction's, per motion
+    assert torch.allclose(n(r).std(dim=(1, 2)), n(c).std(dim=(1, 2)), rtol=1e-4)
+    assert not torch.allclose(n(x).std(dim=(1, 2)), n(c).std(dim=(1, 2)), rtol=1e-2)
+    init = torch.randn(2, 3, 24, 3) * 0.1
+    init = init - init[:, :1, :1]
+    k = m.sample(a, 8, seed=0, initial_pose=init, guidance=3.0, guidance_rescale=0.5)
+    assert torch.allclose(k[:, :3], init)
+    for opt in ("guidance_from", "guidance_rescale"):
+        with pytest.raises(MotionGenError, match=opt):
+            m.sample(a, 8, seed=0, **{opt: 1.5})
+
+
 def test_blends_of_actions():
     m = _live(_model())
     w = torch.tensor([[1.0, 0.0, 0.0], [0.5, 0.5, 0.0]])

@@ -121,6 +121,8 @@ class FlowConfig:
     steps: int = 4
     guidance: float = 1.0
     root_guidance: float | None = None  # guidance of the root's path (all joints moved with it); None: guidance's
+    guidance_from: float = 0.0  # steps at flow times below this are unguided (guidance in an interval)
+    guidance_rescale: float = 0.0  # the guided prediction's spread moved this far back to the conditional one's
     context: int = 20  # frames of the motion so far that each later window knows
     blend: int = 0  # frames over which a window's first new frame is eased onto the known ones (0: off)
     floor: Literal["window", "motion"] = "window"  # later windows' known frames offset to their own root's
@@ -142,6 +144,11 @@ def _check_guidance(v: float, name: str) -> None:
 def _guided(guidance: float, root_guidance: float | None) -> bool:
     """Whether sampling needs the unconditional prediction too: a guidance scale other than 1."""
     return guidance != 1 or root_guidance not in (None, 1)
+
+
+def _check_unit(v: float, name: str) -> None:
+    if not (math.isfinite(v) and 0 <= v <= 1):
+        raise MotionGenError(f"{name} must be a number in 0..1, not {v}")
 
 
 def _check_blend(v: int, name: str) -> None:
@@ -279,6 +286,18 @@ class MotionFlow(MotionGenerator):
             float,
             "flow: guidance scale of the root's path alone (default: --guidance's)",
             _check_guidance,
+        ),  # fmt: skip
+        SampleOption(
+            "guidance_from",
+            float,
+            "flow: flow time (0..1) from which steps are guided; earlier ones are not",
+            _check_unit,
+        ),  # fmt: skip
+        SampleOption(
+            "guidance_rescale",
+            float,
+            "flow: 0..1, how far the guided prediction's spread is moved back to the conditional one's (CFG rescale)",
+            _check_unit,
         ),  # fmt: skip
         SampleOption(
             "context", int, "flow: frames each later window of a long motion knows", lambda v, n: _check_steps(v, n)
@@ -626,10 +645,14 @@ class MotionFlow(MotionGenerator):
             noise["sub"] = torch.rand(batch, generator=generator)
         return noise
 
-    def _flow(self, eps, cond, uncond, known, known_mask, frames, steps, guidance, root_guidance=None):
+    def _flow(self, eps, cond, uncond, known, known_mask, frames, steps, guidance, root_guidance=None,
+              guidance_from=0.0, guidance_rescale=0.0):  # fmt: skip
         """Integrate noise eps (B, T, D) to a clean motion in `steps` Euler steps (a shortcut model
         is told the step size: the level nearest log2(steps)). With `uncond`, guidance w; with
-        `root_guidance` w_r, the root's path is guided by w_r instead and the pose about it by w."""
+        `root_guidance` w_r, the root's path is guided by w_r instead and the pose about it by w.
+        Steps at flow times below `guidance_from` are not guided (guidance in an interval of noise
+        levels, Kynkaanniemi et al. 2024); `guidance_rescale` phi moves the guided prediction by phi
+        toward itself rescaled to the conditional one's spread per motion (Lin et al. 2024)."""
         B = len(eps)
         x = eps
         level = None
@@ -638,7 +661,7 @@ class MotionFlow(MotionGenerator):
             level = torch.full((B,), k, dtype=torch.long, device=eps.device)
         for i in range(steps):
             t = torch.full((B,), i / steps, device=eps.device)
-            if uncond is None:
+            if uncond is None or i / steps < guidance_from:
                 pred = self.denoise(x, t, cond, known, known_mask, frames, level)
             else:  # guidance: both conditions in one batch
                 both = self.denoise(torch.cat([x, x]), torch.cat([t, t]), torch.cat([cond, uncond]),
@@ -649,6 +672,9 @@ class MotionFlow(MotionGenerator):
                 pred = pu + guidance * (pc - pu)
                 if root_guidance is not None and root_guidance != guidance:
                     pred = pred + (root_guidance - guidance) * self._root_path_shift(pc, pu)
+                if guidance_rescale:
+                    ratio = pc.std(dim=(1, 2), keepdim=True) / pred.std(dim=(1, 2), keepdim=True).clamp(min=1e-6)
+                    pred = torch.where(known_mask[..., None], known, pred * (1 + guidance_rescale * (ratio - 1)))
             if i == steps - 1:
                 return pred
             x = x + (pred - x) / (steps - i)  # dt / (1 - t) with dt = 1 / steps, t = i / steps
@@ -672,7 +698,7 @@ class MotionFlow(MotionGenerator):
         return torch.where(seen, drawn.clamp(max=length), length)
 
     def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, root_guidance,
-                context, ends, blend, floor, temperature):  # fmt: skip
+                guidance_from, guidance_rescale, context, ends, blend, floor, temperature):  # fmt: skip
         B, D, L = len(action), self.pose_dim, length
         dev = self.mean.device
         noise = noise or self.make_noise(B, L, generator)
@@ -699,7 +725,7 @@ class MotionFlow(MotionGenerator):
             base = origin if first else base
             known_mask = (torch.arange(w, device=dev) < c)[None].expand(B, -1)
             x = self._flow(eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames, steps, guidance,
-                           root_guidance)  # fmt: skip
+                           root_guidance, guidance_from, guidance_rescale)  # fmt: skip
             new = self.denormalize(x[:, c:]) + origin
             out[:, n : n + w - c] = ease_onto(out[:, :n], new, blend) if c and blend else new
             n += w - c
