@@ -35,6 +35,9 @@ def test_humanact12_sub_actions_are_read_from_the_names_and_kept_by_subsets(huma
     with pytest.raises(MotionGenError, match="sub-action labels do not match"):
         type(ds)(ds.clips, ds.actions, ds.action_names, ds.skeleton, ds.fps, subactions=ds.subactions[::-1],
                  subaction_names=ds.subaction_names, subaction_parents=ds.subaction_parents)  # fmt: skip
+    with pytest.raises(MotionGenError, match="sub-action labels do not match"):
+        type(ds)(ds.clips, ds.actions, ds.action_names, ds.skeleton, ds.fps, subactions=ds.subactions + 5,
+                 subaction_names=ds.subaction_names, subaction_parents=ds.subaction_parents)  # fmt: skip
 
 
 def test_cmu_reader(cmu_dir):

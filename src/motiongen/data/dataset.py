@@ -55,7 +55,8 @@ class MotionDataset:
             if (
                 len(self.subactions) != len(self.actions)
                 or len(parents) != len(self.subaction_names)
-                or (len(self.subactions) and not np.array_equal(parents[self.subactions], self.actions))
+                or not np.all((self.subactions >= 0) & (self.subactions < len(parents)))
+                or not np.array_equal(parents[self.subactions], self.actions)
             ):
                 raise MotionGenError(f"{self.source}: sub-action labels do not match the clips' actions")
         if not self.names:
