@@ -432,7 +432,9 @@ def _sub_model(**kw):
 
 def test_sub_actions_are_trained_on_and_drawn_by_their_clips():
     m = _sub_model()
-    assert m.action.num_embeddings == 5 and torch.allclose(m.sub_prior[0], torch.tensor([0.75, 0.25, 0, 0]))
+    assert m.action.num_embeddings == 5 and torch.allclose(
+        m.sub_prior[0] / m.sub_prior[0].sum(), torch.tensor([0.75, 0.25, 0, 0])
+    )
     with pytest.raises(MotionGenError, match="no sub-action labels"):
         m(_batch())
     batch = {**_batch(), "subaction": torch.tensor([1, 2, 3, 0])}

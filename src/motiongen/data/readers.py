@@ -79,7 +79,8 @@ def read_humanact12(path: str | Path, skip_bad: bool = False) -> MotionDataset:
     skel = get_skeleton("smpl24")
     clips, actions, names, skipped = _read_clips(items, lambda f: load_npy_clip(f, skel.num_joints), skip_bad)
     sub_names = sorted({codes[n] for n in names})  # the fine sub-classes (A0101..A1202), in code order
-    subs = np.array([sub_names.index(codes[n]) for n in names], dtype=np.int64)
+    index = {c: i for i, c in enumerate(sub_names)}
+    subs = np.array([index[codes[n]] for n in names], dtype=np.int64)
     ds = MotionDataset(clips, np.array(actions), list(HUMANACT12_ACTIONS), skel, skel.fps, names, str(path), skipped,
                        subs, sub_names, [int(c[:2]) - 1 for c in sub_names])  # fmt: skip
     return _finish(ds)

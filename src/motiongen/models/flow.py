@@ -166,6 +166,13 @@ def _check_ends(v: str, name: str) -> None:
         raise MotionGenError(f"{name} must be 'full' or 'data', not {v!r}")
 
 
+def draw_index(counts: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+    """Per row of counts (B, K), the index that u (B,) uniform in [0, 1) draws in proportion to them (the
+    inverse of their cumulative share)."""
+    cdf = counts.cumsum(1) / counts.sum(1, keepdim=True).clamp(min=1)
+    return (cdf < u[:, None]).sum(1).clamp(max=counts.shape[1] - 1)
+
+
 class Block(nn.Module):
     """Pre-norm transformer block whose norms are shifted, scaled and gated by the condition (adaLN-zero)."""
 
@@ -363,11 +370,11 @@ class MotionFlow(MotionGenerator):
         # what a motion is conditioned on: its action, or with `subactions` its sub-action, which sampling
         # draws for the action asked for in proportion to the sub-actions' training clips (`sub_prior`)
         self.num_labels = len(subactions) if cfg.subactions else num_classes
-        if cfg.subactions:
+        if cfg.subactions:  # each action's clips per sub-action; from the data's facts, so not saved twice
             prior = torch.zeros(num_classes, self.num_labels)
             for i, sub in enumerate(subactions):
                 prior[int(sub["action"]), i] = float(sub["clips"])
-            self.register_buffer("sub_prior", prior / prior.sum(1, keepdim=True).clamp(min=1))
+            self.register_buffer("sub_prior", prior, persistent=False)
         self.action = nn.Embedding(self.num_labels + 1, W)  # the last row: no action (guidance)
         self.time = nn.Sequential(nn.Linear(W, W), nn.SiLU(), nn.Linear(W, W))
         if cfg.shortcut:  # the step size's level k (d = 1/2^k); zero at first, so level K is plain flow
@@ -429,10 +436,11 @@ class MotionFlow(MotionGenerator):
         table = self.action.weight[: self.num_labels]
         if self.config.subactions:
             if weights is None:
-                cdf = self.sub_prior[action].cumsum(1)
-                sub = (cdf < u[:, None] * cdf[:, -1:]).sum(1).clamp(max=self.num_labels - 1)
-                return self.action(sub)
-            return weights.to(table.dtype) @ (self.sub_prior.to(table.dtype) @ table)
+                if u is None:
+                    raise MotionGenError("flow: a model of sub-actions needs noise['sub'] (make_noise draws it)")
+                return self.action(draw_index(self.sub_prior[action], u))
+            share = self.sub_prior / self.sub_prior.sum(1, keepdim=True).clamp(min=1)
+            return weights.to(table.dtype) @ (share.to(table.dtype) @ table)
         if weights is not None:
             return weights.to(table.dtype) @ table
         return self.action(action)
@@ -692,8 +700,7 @@ class MotionFlow(MotionGenerator):
     def _own_lengths(self, action: torch.Tensor, u: torch.Tensor, length: int) -> torch.Tensor:
         """Each motion's own length (B,), drawn by u from its action's training clip lengths, at most `length`."""
         counts = self.length_counts[action]
-        cdf = counts.cumsum(1) / counts.sum(1, keepdim=True).clamp(min=1)
-        drawn = (cdf < u[:, None]).sum(1) + 1
+        drawn = draw_index(counts, u) + 1
         seen = counts.sum(1) > 0  # an action without training clips moves to the last frame
         return torch.where(seen, drawn.clamp(max=length), length)
 
@@ -705,7 +712,8 @@ class MotionFlow(MotionGenerator):
         if tuple(noise["eps"].shape[:2]) != (B, L):
             raise MotionGenError(f"noise is for {tuple(noise['eps'].shape[:2])} (batch, frames), not {(B, L)}")
         eps = noise["eps"].to(dev) * temperature
-        cond = self._cond(action.to(dev), action_weights, noise.get("sub", noise["u"]).to(dev))
+        sub = noise.get("sub")
+        cond = self._cond(action.to(dev), action_weights, None if sub is None else sub.to(dev))
         uncond = self.action.weight[-1].expand(B, -1) if _guided(guidance, root_guidance) else None
         frames = None
         if ends == "data" and L <= self.window:
