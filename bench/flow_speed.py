@@ -1,7 +1,11 @@
 """MotionFlow's sampling speed beside the shipped Action2Motion extension and GlocalNet, in one run:
 60-frame motions at batch 1 (ms per motion) and batch 1024 (motions/s), the models taking turns
 each repetition (medians), and MotionFlow's matrix-product FLOPs per motion against this machine's
-measured float32 GEMM peak (issue #32's speed lines). The shipped checkpoints by default; any
+measured float32 GEMM peak (issue #32's speed lines). The peak is measured in every batch-1024
+round beside the models, and each round's share is taken against that round's own peak (their
+median and range are reported), since this machine's speed moves within minutes. The student is
+also timed with sampling's chunking switched off (`flow_fast_unchunked`: the whole batch of 1024
+through the network at once), to show what `SAMPLE_CHUNK` buys. The shipped checkpoints by default; any
 other MotionFlow checkpoint with --flow; the distilled one-step student (`--fast`, its own
 defaults: 1 step, no guidance) beside them when it exists. Writes `bench/results/flow_speed.json`.
 Needs no data.
@@ -11,7 +15,9 @@ Needs no data.
 
 import argparse
 import os
+import statistics
 import sys
+import time
 from pathlib import Path
 
 import torch
@@ -19,8 +25,8 @@ import torch
 sys.path.insert(0, str(Path(__file__).parent))
 from common import write  # noqa: E402
 from roofline import flops, gemm_rate  # noqa: E402
-from speed_vs_original import interleaved  # noqa: E402
 
+from motiongen.models import flow as flow_module  # noqa: E402
 from motiongen.models import load_checkpoint  # noqa: E402
 
 T = 60
@@ -30,6 +36,33 @@ def sampler(model, batch: int, **options):
     action = torch.arange(batch) % model.num_classes
     g = torch.Generator().manual_seed(0)
     return lambda: model.sample(action, T, g, **options)
+
+
+def timed(fn, unchunked: bool):
+    """fn, or fn with MotionFlow's sampling over the whole batch at once (its chunking switched off)."""
+    if not unchunked:
+        return fn
+
+    def run():
+        flow_module.SAMPLE_CHUNK, chunk = 1 << 30, flow_module.SAMPLE_CHUNK
+        try:
+            return fn()
+        finally:
+            flow_module.SAMPLE_CHUNK = chunk
+
+    return run
+
+
+def interleaved_rounds(fns: dict, reps: int) -> dict[str, list[float]]:
+    """Seconds of each function in each of `reps` rounds, the functions taking turns (one warm-up round)."""
+    times: dict[str, list[float]] = {k: [] for k in fns}
+    for r in range(reps + 1):
+        for k, fn in fns.items():
+            t = time.perf_counter()
+            fn()
+            if r:
+                times[k].append(time.perf_counter() - t)
+    return times
 
 
 def main() -> None:
@@ -54,22 +87,35 @@ def main() -> None:
         fast = load_checkpoint(args.fast)[0]
         out.update(fast_checkpoint=args.fast, fast_steps=fast.config.steps, fast_guidance=fast.config.guidance)
         flow_runs["flow_fast"] = (fast, {})
+    if args.fast:  # what running the network over SAMPLE_CHUNK motions at a time buys, in the same rounds
+        flow_runs["flow_fast_unchunked"] = (fast, {})
     runs.update(flow_runs)
+    with torch.inference_mode():
+        mflop = {k: flops(sampler(model, 1024, **o)) / 1024 / 1e6 for k, (model, o) in flow_runs.items()}
+    peaks: list[float] = []  # the GEMM peak is measured in every round, beside the models, as the machine's speed moves
     for batch, reps in ((1, args.reps * 6), (1024, args.reps)):
-        m = interleaved({k: sampler(v, batch, **o) for k, (v, o) in runs.items()}, reps)
-        for k, v in m.items():
-            out[f"batch{batch}_{k}_ms_per_motion"] = round(1e3 * v / batch, 3)
-            out[f"batch{batch}_{k}_motions_per_s"] = round(batch / v, 1)
-        print(batch, m, flush=True)
-    peak = max(gemm_rate(2048, 2048, 2048), gemm_rate(15360, 192, 576))
-    out["peak_gflops"] = round(peak, 1)
-    for k, (model, o) in flow_runs.items():
-        with torch.inference_mode():
-            f = flops(sampler(model, 1024, **o)) / 1024
+        fns = {k: timed(sampler(v, batch, **o), k.endswith("_unchunked")) for k, (v, o) in runs.items()}
+        if batch == 1024:
+            fns["gemm_peak"] = lambda: peaks.append(max(gemm_rate(2048, 2048, 2048), gemm_rate(15360, 192, 576)))
+        rounds = interleaved_rounds(fns, reps)
+        for k, v in rounds.items():
+            if k == "gemm_peak":
+                continue
+            med = statistics.median(v)
+            out[f"batch{batch}_{k}_ms_per_motion"] = round(1e3 * med / batch, 3)
+            out[f"batch{batch}_{k}_motions_per_s"] = round(batch / med, 1)
+        print(batch, {k: round(statistics.median(v), 4) for k, v in rounds.items()}, flush=True)
+    peaks = peaks[1:]  # the first is the warm-up's
+    out["peak_gflops_per_round"] = [round(p, 1) for p in peaks]
+    out["peak_gflops"] = round(statistics.median(peaks), 1)
+    for k in flow_runs:
         rate = out[f"batch1024_{k}_motions_per_s"]
-        out.update({f"{k}_mflop_per_motion": round(f / 1e6, 2),
-                    f"{k}_gflops_at_batch1024": round(f * rate / 1e9, 1),
-                    f"{k}_share_of_peak": round(f * rate / (peak * 1e9), 3)})  # fmt: skip
+        # each round's share against that round's own peak, then their median
+        shares = [mflop[k] * 1e6 * 1024 / t / (p * 1e9) for t, p in zip(rounds[k], peaks)]
+        out.update({f"{k}_mflop_per_motion": round(mflop[k], 2),
+                    f"{k}_gflops_at_batch1024": round(mflop[k] * rate / 1e3, 1),
+                    f"{k}_share_of_peak": round(statistics.median(shares), 3),
+                    f"{k}_share_of_peak_range": [round(min(shares), 3), round(max(shares), 3)]})  # fmt: skip
     out["goals"] = {"batch1_ms": 10, "batch1024_motions_per_s": 1000, "share_of_peak": 0.5}
     write("flow_speed", out)
 

@@ -458,3 +458,24 @@ def test_sub_actions_need_data_that_has_them():
     facts = {"num_joints": 24, "num_classes": 3, "skeleton": get_skeleton("smpl24").to_dict(), "length": 16}
     with pytest.raises(MotionGenError, match="no sub-action labels"):
         MotionFlow.from_config(FlowConfig(width=32, heads=2, max_prefix=6, subactions=True), facts)
+
+
+@pytest.mark.parametrize("kw", [{}, {"ends": "data"}])
+def test_sampling_in_chunks_of_motions_is_sampling_all_at_once(monkeypatch, kw):
+    """Sampling runs the network over SAMPLE_CHUNK motions at a time (for the CPU's caches): the
+    motions are those of one pass over the whole batch, guided, rescaled, known frames and long
+    motion included."""
+    from motiongen.models import flow
+
+    m = _live(_model(**kw))
+    a = torch.tensor([0, 1, 2, 0, 1, 2, 0])
+    opts = {"steps": 2, "guidance": 2.0, "guidance_rescale": 0.5}
+    init = torch.randn(7, 3, 24, 3) * 0.1
+    monkeypatch.setattr(flow, "SAMPLE_CHUNK", 1 << 30)
+    whole = [m.sample(a, 12, seed=0, **opts), m.sample(a, 40, seed=0, **opts),
+             m.sample(a, 12, seed=0, initial_pose=init - init[:, :1, :1], **opts)]  # fmt: skip
+    monkeypatch.setattr(flow, "SAMPLE_CHUNK", 3)
+    chunked = [m.sample(a, 12, seed=0, **opts), m.sample(a, 40, seed=0, **opts),
+               m.sample(a, 12, seed=0, initial_pose=init - init[:, :1, :1], **opts)]  # fmt: skip
+    for w, c in zip(whole, chunked):
+        torch.testing.assert_close(c, w, rtol=0, atol=1e-5)

@@ -131,6 +131,13 @@ class FlowConfig:
     temperature: float = 1.0  # the starting noise's scale: below 1 trades spread for typical motion
 
 
+# Sampling runs the network over at most this many motions at a time: a call's activations then stay
+# in the CPU's caches, and the element-wise work (GELU, norms, copies) runs faster than over a batch
+# of 1024 at once. The motions are the same, bit for bit (each is computed on its own rows);
+# `bench/flow_speed.py` measures it (docs/results.md, MotionFlow's speed).
+SAMPLE_CHUNK = 128
+
+
 def _check_steps(v: int, name: str) -> None:
     if not 1 <= v <= 1000:
         raise MotionGenError(f"{name} must be in 1..1000, not {v}")
@@ -732,8 +739,10 @@ class MotionFlow(MotionGenerator):
                 known[:, :c], origin = self._as_known(out[:, n - c : n], base if floor == "motion" else None)
             base = origin if first else base
             known_mask = (torch.arange(w, device=dev) < c)[None].expand(B, -1)
-            x = self._flow(eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames, steps, guidance,
-                           root_guidance, guidance_from, guidance_rescale)  # fmt: skip
+            rows = (eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames)
+            x = torch.cat([self._flow(*(None if r is None else r[i : i + SAMPLE_CHUNK] for r in rows), steps, guidance,
+                                      root_guidance, guidance_from, guidance_rescale)
+                           for i in range(0, B, SAMPLE_CHUNK)])  # fmt: skip
             new = self.denormalize(x[:, c:]) + origin
             out[:, n : n + w - c] = ease_onto(out[:, :n], new, blend) if c and blend else new
             n += w - c
