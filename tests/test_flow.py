@@ -479,3 +479,31 @@ def test_sampling_in_chunks_of_motions_is_sampling_all_at_once(monkeypatch, kw):
                m.sample(a, 12, seed=0, initial_pose=init - init[:, :1, :1], **opts)]  # fmt: skip
     for w, c in zip(whole, chunked):
         torch.testing.assert_close(c, w, rtol=0, atol=1e-5)
+
+
+def test_mirror_flag_is_told_in_training_and_every_sample_is_unmirrored():
+    """`mirror_flag`: the batcher says which windows it mirrored, the model trains with that flag,
+    and samples are made as not mirrored (the flag's row 0), whatever row 1 holds."""
+    from motiongen.data.batching import WindowBatcher
+
+    sk = get_skeleton("smpl24")
+    rng = np.random.default_rng(0)
+    clips = [rng.normal(size=(20, 24, 3)) * 0.1 for _ in range(3)]
+    flipped = WindowBatcher(clips, np.array([0, 1, 2]), sk, 16, 1.0, 0.5, seed=0, pad_mask=True)(0, 8)
+    assert flipped["mirrored"].dtype == torch.long and set(flipped["mirrored"].tolist()) <= {0, 1}
+    assert "mirrored" not in WindowBatcher(clips, np.array([0, 1, 2]), sk, 16, 1.0, 0.0, seed=0)(0, 8)
+    m = _live(_model(mirror_flag=True))
+    terms = m(flipped)
+    assert all(torch.isfinite(v) for v in terms.values())
+    sum(terms.values()).backward()
+    assert m.mirrored.weight.grad is not None and m.mirrored.weight.grad.abs().sum() > 0
+    with pytest.raises(MotionGenError, match="data.mirror"):
+        m(_batch())
+    a = torch.tensor([0, 1, 2])
+    before = m.sample(a, 12, seed=0)
+    with torch.no_grad():
+        m.mirrored.weight[1].normal_()
+    assert torch.equal(before, m.sample(a, 12, seed=0))
+    with torch.no_grad():
+        m.mirrored.weight[0].normal_()
+    assert not torch.allclose(before, m.sample(a, 12, seed=0))

@@ -95,7 +95,7 @@ class WindowBatcher:
     def __call__(self, step: int, batch_size: int, rank: int = 0, world: int = 1) -> dict[str, torch.Tensor]:
         rng = np.random.default_rng([self.seed, step])
         index = rng.integers(0, len(self.clips), batch_size)
-        windows, own = [], []
+        windows, own, mirrored = [], [], []
         for i in index:
             clip = self.clips[i]
             if self.inner_starts and rng.random() < self.inner_starts:  # drawn only when on: old runs replay
@@ -106,12 +106,16 @@ class WindowBatcher:
                 w = self.chained_window(i, rng) if self.successors else crop_or_pad(clip, self.length, rng)
             own.append(self.length if self.successors else len(clip))
             w = root_offset(w, self.skeleton.root)
-            if self.mirror_prob and rng.random() < self.mirror_prob:
+            flip = bool(self.mirror_prob and rng.random() < self.mirror_prob)
+            if flip:
                 w = mirror(w, self.skeleton)
             windows.append(w)
+            mirrored.append(flip)
         lo, hi = rank * batch_size // world, (rank + 1) * batch_size // world
         motion = torch.as_tensor(np.stack(windows[lo:hi]), dtype=torch.float32, device=self.device)
         batch = {"motion": motion, "action": torch.as_tensor(self.actions[index[lo:hi]], device=self.device)}
+        if self.mirror_prob:  # which windows were mirrored (a model may be told: MotionFlow's `mirror_flag`)
+            batch["mirrored"] = torch.as_tensor(mirrored[lo:hi], dtype=torch.long, device=self.device)
         if self.subactions is not None:
             batch["subaction"] = torch.as_tensor(self.subactions[index[lo:hi]], device=self.device)
         if self.pad_mask:  # which frames are the clip's own, not padding that repeats its last pose

@@ -60,6 +60,12 @@ Everything is batched: a call is `steps` transformer passes per window, never a 
   (HumanAct12's 34 sub-classes), the model can be conditioned on those: sampling an action draws
   one of its sub-actions in proportion to its training clips (`sub_prior`), so guidance points at
   one movement, not at the mean of an action's several (docs/experiments.md, MotionFlow item 27).
+- **Mirroring that does not leak (`mirror_flag`).** With `data.mirror`, half the training windows
+  are mirrored left-right, twice the data for a small set, but a mirrored throw is thrown with the
+  other hand. With `mirror_flag` the network is told which windows were mirrored (an embedding
+  added to the condition, zero at first), and every sample is made as not mirrored: the
+  augmentation conditioning of Karras et al. (EDM, 2022), so the augmentation teaches the motion
+  without moving the samples' distribution (docs/experiments.md, MotionFlow item 29).
 - **Classifier-free guidance** (Ho & Salimans 2022; MDM): the action is dropped from a share
   `cond_drop` of training windows; `guidance` w > 1 samples x^_u + w (x^_c - x^_u) (twice the work).
 - **Where clips end** (`ends`): "full" moves for every frame asked for; "data" draws each motion's
@@ -100,6 +106,7 @@ class FlowConfig:
     overlap: bool = False  # tokens read and write 2*patch frames, half shared with each neighbour: no seams
     cond_drop: float = 0.1  # share of windows trained without their action (for guidance)
     subactions: bool = False  # condition on the data's sub-actions (HumanAct12's 34), drawn by their clips at sampling
+    mirror_flag: bool = False  # told whether a training window was mirrored (data.mirror); samples are not
     prefix_prob: float = 0.5  # share of windows trained knowing their first frames
     max_prefix: int = 30
     shortcut: bool = False  # train step sizes 1/2^k too (shortcut models), so 1-2 steps sample well
@@ -387,6 +394,9 @@ class MotionFlow(MotionGenerator):
         if cfg.shortcut:  # the step size's level k (d = 1/2^k); zero at first, so level K is plain flow
             self.step_size = nn.Embedding(cfg.shortcut_levels + 1, W)
             nn.init.zeros_(self.step_size.weight)
+        if cfg.mirror_flag:  # whether the window was mirrored (0: not, as every sample); zero at first
+            self.mirrored = nn.Embedding(2, W)
+            nn.init.zeros_(self.mirrored.weight)
         self.blocks = nn.ModuleList(Block(W, cfg.heads, cfg.ffn) for _ in range(cfg.layers))
         self.out_norm = nn.LayerNorm(W, elementwise_affine=False)
         self.out_ada = nn.Linear(W, 2 * W)
@@ -400,10 +410,11 @@ class MotionFlow(MotionGenerator):
             self.train_step = "adversarial"
 
     # ---- the network -----------------------------------------------------------------------------
-    def denoise(self, xt, t, cond, known, known_mask, frames=None, level=None):
+    def denoise(self, xt, t, cond, known, known_mask, frames=None, level=None, mirrored=None):
         """Clean motion (B, T, D) from noisy xt (B, T, D) at times t (B,), conditions (B, W) (action
         embeddings), known frames (B, T, D) where known_mask (B, T) is True; `frames` (B,) own lengths;
-        `level` (B,) the step size's k (shortcut models; None: the finest)."""
+        `level` (B,) the step size's k (shortcut models; None: the finest); `mirrored` (B,) 0/1 with
+        `mirror_flag` (None: not mirrored, as every sample)."""
         B, T, D = xt.shape
         P = self.config.patch
         N = -(-T // P)
@@ -423,6 +434,8 @@ class MotionFlow(MotionGenerator):
             if level is None:
                 level = torch.full((B,), self.config.shortcut_levels, dtype=torch.long, device=xt.device)
             c = c + self.step_size(level)
+        if self.config.mirror_flag:
+            c = c + (self.mirrored.weight[0] if mirrored is None else self.mirrored(mirrored))
         mask = None
         if frames is not None and bool((frames < T).any()):
             tokens = -(-frames // P)
@@ -464,7 +477,12 @@ class MotionFlow(MotionGenerator):
         x, action, own, frames, t, xt, known_mask = self._training_window(batch)
         if self.config.teacher:
             return self._distill_loss(x, action, known_mask, frames, own)
-        return self._flow_loss(x, action, own, frames, t, xt, known_mask)
+        mirrored = None
+        if self.config.mirror_flag:
+            if "mirrored" not in batch:
+                raise MotionGenError("model.mirror_flag: the training batches are not mirrored (set data.mirror: true)")
+            mirrored = batch["mirrored"]
+        return self._flow_loss(x, action, own, frames, t, xt, known_mask, mirrored)
 
     def _training_window(self, batch):
         """The batch normalised, with its draws (flow time, noisy window, known prefix), in the recipes' order."""
@@ -499,18 +517,19 @@ class MotionFlow(MotionGenerator):
         known_mask = torch.arange(T, device=x.device)[None] < k[:, None]
         return x, action, own, frames, t, xt, known_mask
 
-    def _flow_loss(self, x, action, own, frames, t, xt, known_mask):
+    def _flow_loss(self, x, action, own, frames, t, xt, known_mask, mirrored=None):
         cfg, B = self.config, len(x)
         drop = torch.rand(B, device=x.device) < cfg.cond_drop
         cond = self.action(torch.where(drop, self.num_labels, action))
-        pred = self.denoise(xt, t, cond, x, known_mask, frames)
+        pred = self.denoise(xt, t, cond, x, known_mask, frames, mirrored=mirrored)
         w = (own & ~known_mask).to(x.dtype)
         n_sc = int(round(cfg.shortcut_share * B)) if cfg.shortcut else 0
         fm = torch.arange(B, device=x.device) >= n_sc  # plain flow matching; the first n_sc: shortcut targets
         wf = w * fm[:, None]
         terms = self._motion_loss(pred, x, wf, own)
         if n_sc:
-            terms["shortcut"] = self._shortcut_loss(x[:n_sc], cond[:n_sc], known_mask[:n_sc], frames[:n_sc], w[:n_sc])
+            terms["shortcut"] = self._shortcut_loss(x[:n_sc], cond[:n_sc], known_mask[:n_sc], frames[:n_sc], w[:n_sc],
+                                                    None if mirrored is None else mirrored[:n_sc])  # fmt: skip
         return terms
 
     def _motion_loss(self, pred, target, w, own, prefix=""):
@@ -634,7 +653,7 @@ class MotionFlow(MotionGenerator):
             self.__dict__["_teacher"] = net.to(self.mean.device)
         return self.__dict__["_teacher"]
 
-    def _shortcut_loss(self, x, cond, known_mask, frames, w):
+    def _shortcut_loss(self, x, cond, known_mask, frames, w, mirrored=None):
         """One step of size d = 1/2^k from x_t should land where two of the model's own d/2 steps do."""
         B, K = len(x), self.config.shortcut_levels
         k = torch.randint(0, K, (B,), device=x.device)
@@ -642,13 +661,13 @@ class MotionFlow(MotionGenerator):
         t = torch.floor(torch.rand(B, device=x.device) / d) * d  # on the grid of size d: t <= 1 - d
         xt = t[:, None, None] * x + (1 - t[:, None, None]) * torch.randn_like(x)
         with torch.no_grad():
-            p1 = self.denoise(xt, t, cond, x, known_mask, frames, k + 1)
+            p1 = self.denoise(xt, t, cond, x, known_mask, frames, k + 1, mirrored)
             v1 = (p1 - xt) / (1 - t)[:, None, None]
             mid = xt + (d / 2)[:, None, None] * v1
-            p2 = self.denoise(mid, t + d / 2, cond, x, known_mask, frames, k + 1)
+            p2 = self.denoise(mid, t + d / 2, cond, x, known_mask, frames, k + 1, mirrored)
             v2 = (p2 - mid) / (1 - t - d / 2)[:, None, None]
             target = xt + (1 - t)[:, None, None] * (v1 + v2) / 2
-        pred = self.denoise(xt, t, cond, x, known_mask, frames, k)
+        pred = self.denoise(xt, t, cond, x, known_mask, frames, k, mirrored)
         return ((pred - target) ** 2).mean(-1).mul(w).sum() / w.sum().clamp(min=1)
 
     # ---- generation ------------------------------------------------------------------------------
