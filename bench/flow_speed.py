@@ -3,12 +3,12 @@
 each repetition (medians), and MotionFlow's matrix-product FLOPs per motion against this machine's
 measured float32 GEMM peak (issue #32's speed lines). The peak is measured in every batch-1024
 round beside the models, and each round's share is taken against that round's own peak (their
-median and range are reported), since this machine's speed moves within minutes. The student is
-also timed with sampling's chunking switched off (`flow_fast_unchunked`: the whole batch of 1024
-through the network at once), to show what `SAMPLE_CHUNK` buys. The shipped checkpoints by default; any
-other MotionFlow checkpoint with --flow; the distilled one-step student (`--fast`, its own
-defaults: 1 step, no guidance) beside them when it exists. Writes `bench/results/flow_speed.json`.
-Needs no data.
+median and range are reported), since this machine's speed moves within minutes. The shipped
+checkpoints by default; any other MotionFlow checkpoint with --flow; the distilled one-step
+student (`--fast`, its own defaults: 1 step, no guidance) beside them when it exists, and the
+same student with sampling's chunking switched off (`flow_fast_unchunked`: the whole batch of
+1024 through the network at once), to show what `SAMPLE_CHUNK` buys. Writes
+`bench/results/flow_speed.json`. Needs no data.
 
     python bench/flow_speed.py [--flow flow_humanact12] [--fast flow_humanact12_1step] [--reps 5]
 """
@@ -87,8 +87,7 @@ def main() -> None:
         fast = load_checkpoint(args.fast)[0]
         out.update(fast_checkpoint=args.fast, fast_steps=fast.config.steps, fast_guidance=fast.config.guidance)
         flow_runs["flow_fast"] = (fast, {})
-    if args.fast:  # what running the network over SAMPLE_CHUNK motions at a time buys, in the same rounds
-        flow_runs["flow_fast_unchunked"] = (fast, {})
+        flow_runs["flow_fast_unchunked"] = (fast, {})  # what SAMPLE_CHUNK buys, in the same rounds
     runs.update(flow_runs)
     with torch.inference_mode():
         mflop = {k: flops(sampler(model, 1024, **o)) / 1024 / 1e6 for k, (model, o) in flow_runs.items()}
