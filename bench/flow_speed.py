@@ -17,13 +17,12 @@ import argparse
 import os
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import write  # noqa: E402
+from common import timed_rounds, write  # noqa: E402
 from roofline import flops, gemm_rate  # noqa: E402
 
 from motiongen.models import flow as flow_module  # noqa: E402
@@ -51,18 +50,6 @@ def timed(fn, unchunked: bool):
             flow_module.SAMPLE_CHUNK = chunk
 
     return run
-
-
-def interleaved_rounds(fns: dict, reps: int) -> dict[str, list[float]]:
-    """Seconds of each function in each of `reps` rounds, the functions taking turns (one warm-up round)."""
-    times: dict[str, list[float]] = {k: [] for k in fns}
-    for r in range(reps + 1):
-        for k, fn in fns.items():
-            t = time.perf_counter()
-            fn()
-            if r:
-                times[k].append(time.perf_counter() - t)
-    return times
 
 
 def main() -> None:
@@ -96,7 +83,9 @@ def main() -> None:
         fns = {k: timed(sampler(v, batch, **o), k.endswith("_unchunked")) for k, (v, o) in runs.items()}
         if batch == 1024:
             fns["gemm_peak"] = lambda: peaks.append(max(gemm_rate(2048, 2048, 2048), gemm_rate(15360, 192, 576)))
-        rounds = interleaved_rounds(fns, reps)
+        for fn in fns.values():  # one warm-up call each
+            fn()
+        rounds = timed_rounds(fns, reps)
         for k, v in rounds.items():
             if k == "gemm_peak":
                 continue
