@@ -13,7 +13,7 @@ from motiongen.skeleton import get_skeleton
 
 def _model(window=16, **kw):
     torch.manual_seed(0)
-    cfg = FlowConfig(width=32, layers=1, heads=2, max_prefix=6, context=4, **kw)
+    cfg = FlowConfig(**{"width": 32, "layers": 1, "heads": 2, "max_prefix": 6, "context": 4, **kw})
     return MotionFlow(cfg, 24, 3, get_skeleton("smpl24"), window)
 
 
@@ -188,6 +188,45 @@ def test_guidance_in_an_interval_and_rescaled():
     for opt in ("guidance_from", "guidance_rescale"):
         with pytest.raises(MotionGenError, match=opt):
             m.sample(a, 8, seed=0, **{opt: 1.5})
+
+
+def test_a_weaker_model_as_the_guide(tmp_path):
+    """guide: the prediction guidance moves away from is another flow model's. The model guiding
+    itself without an action is classifier-free guidance; with the action, it is no guidance at
+    all (the two predictions agree); a weaker model moves the sample; a guide that normalises
+    motion otherwise, or is of other conditions, is refused by name."""
+    from motiongen.checkpoint import save_checkpoint
+
+    def saved(m, name):
+        meta = {"run": {"model": vars(m.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
+                "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
+        save_checkpoint(tmp_path / name, m, meta)
+        return str(tmp_path / name)
+
+    m = _live(_model(shortcut=True))
+    a = torch.tensor([0, 1, 2])
+    me = saved(m, "me")
+    cfg = m.sample(a, 20, seed=0, steps=2, guidance=2.0)
+    unguided = m.sample(a, 20, seed=0, steps=2, guidance=1.0)
+    own = m.sample(a, 20, seed=0, steps=2, guidance=2.0, guide=me, guide_condition="none")
+    assert torch.allclose(own, cfg, atol=1e-5)
+    assert torch.allclose(m.sample(a, 20, seed=0, steps=2, guidance=3.0, guide=me), unguided, atol=1e-5)
+    weak = _model(shortcut=True, width=16)
+    torch.manual_seed(3)
+    for p in weak.parameters():
+        torch.nn.init.normal_(p, std=0.1)
+    weak.mean.copy_(m.mean), weak.std.copy_(m.std)
+    auto = m.sample(a, 20, seed=0, steps=2, guidance=2.0, guide=saved(weak.eval(), "weak"))
+    assert torch.isfinite(auto).all() and not torch.allclose(auto, unguided, atol=1e-3)
+    assert torch.equal(m.sample(a, 20, seed=0, steps=2, guidance=1.0, guide=me), unguided)  # w = 1: not read
+    weak.std.mul_(2)
+    with pytest.raises(MotionGenError, match="guide .* normalises motion otherwise"):
+        m.sample(a, 20, seed=0, guidance=2.0, guide=saved(weak, "other_stats"))
+    plain = _live(_model())
+    with pytest.raises(MotionGenError, match="guide .* step sizes"):
+        m.sample(a, 20, seed=0, guidance=2.0, guide=saved(plain, "plain"))
+    with pytest.raises(MotionGenError, match="guide_condition"):
+        m.sample(a, 20, seed=0, guidance=2.0, guide=me, guide_condition="class")
 
 
 def test_blends_of_actions():

@@ -130,6 +130,8 @@ class FlowConfig:
     root_guidance: float | None = None  # guidance of the root's path (all joints moved with it); None: guidance's
     guidance_from: float = 0.0  # steps at flow times below this are unguided (guidance in an interval)
     guidance_rescale: float = 0.0  # the guided prediction's spread moved this far back to the conditional one's
+    guide: str = ""  # a weaker flow model (shipped name or folder) that guidance moves away from; "": unconditional
+    guide_condition: Literal["action", "none"] = "action"  # what the guide is told: the action (autoguidance) or none
     context: int = 20  # frames of the motion so far that each later window knows
     blend: int = 0  # frames over which a window's first new frame is eased onto the known ones (0: off)
     floor: Literal["window", "motion"] = "window"  # later windows' known frames offset to their own root's
@@ -163,6 +165,11 @@ def _guided(guidance: float, root_guidance: float | None) -> bool:
 def _check_unit(v: float, name: str) -> None:
     if not (math.isfinite(v) and 0 <= v <= 1):
         raise MotionGenError(f"{name} must be a number in 0..1, not {v}")
+
+
+def _check_guide_condition(v: str, name: str) -> None:
+    if v not in ("action", "none"):
+        raise MotionGenError(f"{name} must be 'action' or 'none', not {v!r}")
 
 
 def _check_blend(v: int, name: str) -> None:
@@ -319,6 +326,18 @@ class MotionFlow(MotionGenerator):
             float,
             "flow: 0..1, how far the guided prediction's spread is moved back to the conditional one's (CFG rescale)",
             _check_unit,
+        ),  # fmt: skip
+        SampleOption(
+            "guide",
+            str,
+            "flow: a weaker flow model (shipped name or folder) whose prediction guidance moves away from, in place "
+            "of the unconditional one (autoguidance)",
+        ),  # fmt: skip
+        SampleOption(
+            "guide_condition",
+            str,
+            "flow: what --guide is told: 'action' (autoguidance) or 'none' (its unconditional prediction)",
+            _check_guide_condition,
         ),  # fmt: skip
         SampleOption(
             "context", int, "flow: frames each later window of a long motion knows", lambda v, n: _check_steps(v, n)
@@ -640,18 +659,33 @@ class MotionFlow(MotionGenerator):
     def teacher(self) -> MotionFlow:
         """The frozen flow model a student is distilled from: loaded once, not part of these weights."""
         if self.__dict__.get("_teacher") is None:
-            from motiongen.models.registry import load_frozen
-
-            net, _ = load_frozen(self.config.teacher, "MotionFlow", "flow: model.teacher")
-            sizes = (self.num_joints, self.num_classes, self.num_labels)
-            if (net.num_joints, net.num_classes, net.num_labels) != sizes:
-                raise MotionGenError(f"flow: model.teacher {self.config.teacher} is not a flow model of this "
-                                     f"data's {self.num_joints} joints and {self.num_classes} actions")  # fmt: skip
-            if not (torch.equal(net.mean, self.mean) and torch.equal(net.std, self.std)):
-                raise MotionGenError(f"flow: model.teacher {self.config.teacher} normalises motion otherwise than "
-                                     "this model: start the student from it (train.init_from)")  # fmt: skip
-            self.__dict__["_teacher"] = net.to(self.mean.device)
+            hint = "start the student from it (train.init_from)"
+            self.__dict__["_teacher"] = self._frozen_flow(self.config.teacher, "model.teacher", hint)
         return self.__dict__["_teacher"]
+
+    def guide_model(self, path: str) -> MotionFlow:
+        """The weaker flow model that `guide` names (autoguidance): loaded once per path, frozen."""
+        held = self.__dict__.get("_guide")
+        if held is None or held[0] != path:
+            hint = "train it on the same data with the same train.seed and batch size"
+            net = self._frozen_flow(path, "guide", hint)
+            if net.config.shortcut != self.config.shortcut or net.config.shortcut_levels != self.config.shortcut_levels:
+                raise MotionGenError(f"flow: guide {path} is not told step sizes as this model is (model.shortcut)")
+            self.__dict__["_guide"] = held = (path, net.eval())
+        return held[1]
+
+    def _frozen_flow(self, path: str, where: str, hint: str) -> MotionFlow:
+        """Another flow checkpoint that this one's training or sampling reads, of the same data and normalisation."""
+        from motiongen.models.registry import load_frozen
+
+        net, _ = load_frozen(path, "MotionFlow", f"flow: {where}")
+        sizes = (self.num_joints, self.num_classes, self.num_labels)
+        if (net.num_joints, net.num_classes, net.num_labels) != sizes:
+            raise MotionGenError(f"flow: {where} {path} is not a flow model of this "
+                                 f"data's {self.num_joints} joints and {self.num_labels} conditions")  # fmt: skip
+        if not (torch.equal(net.mean, self.mean) and torch.equal(net.std, self.std)):
+            raise MotionGenError(f"flow: {where} {path} normalises motion otherwise than this model: {hint}")
+        return net.to(self.mean.device)
 
     def _shortcut_loss(self, x, cond, known_mask, frames, w, mirrored=None):
         """One step of size d = 1/2^k from x_t should land where two of the model's own d/2 steps do."""
@@ -680,13 +714,15 @@ class MotionFlow(MotionGenerator):
         return noise
 
     def _flow(self, eps, cond, uncond, known, known_mask, frames, steps, guidance, root_guidance=None,
-              guidance_from=0.0, guidance_rescale=0.0):  # fmt: skip
+              guidance_from=0.0, guidance_rescale=0.0, guide=None):  # fmt: skip
         """Integrate noise eps (B, T, D) to a clean motion in `steps` Euler steps (a shortcut model
         is told the step size: the level nearest log2(steps)). With `uncond`, guidance w; with
         `root_guidance` w_r, the root's path is guided by w_r instead and the pose about it by w.
         Steps at flow times below `guidance_from` are not guided (guidance in an interval of noise
         levels, Kynkaanniemi et al. 2024); `guidance_rescale` phi moves the guided prediction by phi
-        toward itself rescaled to the conditional one's spread per motion (Lin et al. 2024)."""
+        toward itself rescaled to the conditional one's spread per motion (Lin et al. 2024). With
+        `guide` (a weaker flow model), the prediction moved away from is the guide's, given `uncond`
+        as its condition (autoguidance, Karras et al. 2024), not this model's unconditional one."""
         B = len(eps)
         x = eps
         level = None
@@ -697,12 +733,16 @@ class MotionFlow(MotionGenerator):
             t = torch.full((B,), i / steps, device=eps.device)
             if uncond is None or i / steps < guidance_from:
                 pred = self.denoise(x, t, cond, known, known_mask, frames, level)
-            else:  # guidance: both conditions in one batch
-                both = self.denoise(torch.cat([x, x]), torch.cat([t, t]), torch.cat([cond, uncond]),
-                                    torch.cat([known, known]), torch.cat([known_mask, known_mask]),
-                                    None if frames is None else torch.cat([frames, frames]),
-                                    None if level is None else torch.cat([level, level]))  # fmt: skip
-                pc, pu = both.chunk(2)
+            else:
+                if guide is not None:  # autoguidance: the weaker model's prediction is the one moved away from
+                    pc = self.denoise(x, t, cond, known, known_mask, frames, level)
+                    pu = guide.denoise(x, t, uncond, known, known_mask, frames, level)
+                else:  # classifier-free guidance: both conditions in one batch
+                    both = self.denoise(torch.cat([x, x]), torch.cat([t, t]), torch.cat([cond, uncond]),
+                                        torch.cat([known, known]), torch.cat([known_mask, known_mask]),
+                                        None if frames is None else torch.cat([frames, frames]),
+                                        None if level is None else torch.cat([level, level]))  # fmt: skip
+                    pc, pu = both.chunk(2)
                 pred = pu + guidance * (pc - pu)
                 if root_guidance is not None and root_guidance != guidance:
                     pred = pred + (root_guidance - guidance) * self._root_path_shift(pc, pu)
@@ -731,7 +771,8 @@ class MotionFlow(MotionGenerator):
         return torch.where(seen, drawn.clamp(max=length), length)
 
     def _sample(self, action, length, noise, generator, initial_pose, action_weights, steps, guidance, root_guidance,
-                guidance_from, guidance_rescale, context, ends, blend, floor, temperature):  # fmt: skip
+                guidance_from, guidance_rescale, guide, guide_condition, context, ends, blend, floor,
+                temperature):  # fmt: skip
         B, D, L = len(action), self.pose_dim, length
         dev = self.mean.device
         noise = noise or self.make_noise(B, L, generator)
@@ -741,6 +782,10 @@ class MotionFlow(MotionGenerator):
         sub = noise.get("sub")
         cond = self._cond(action.to(dev), action_weights, None if sub is None else sub.to(dev))
         uncond = self.action.weight[-1].expand(B, -1) if _guided(guidance, root_guidance) else None
+        guide = self.guide_model(guide) if guide and uncond is not None else None
+        if guide is not None:  # what the guide is told: the same condition (autoguidance), or none
+            uncond = (guide._cond(action.to(dev), action_weights, None if sub is None else sub.to(dev))
+                      if guide_condition == "action" else guide.action.weight[-1].expand(B, -1))  # fmt: skip
         frames = None
         if ends == "data" and L <= self.window:
             frames = self._own_lengths(action.to(dev), noise["u"].to(dev), L)
@@ -760,7 +805,7 @@ class MotionFlow(MotionGenerator):
             known_mask = (torch.arange(w, device=dev) < c)[None].expand(B, -1)
             rows = (eps[:, n - c : n - c + w], cond, uncond, known, known_mask, frames)
             x = torch.cat([self._flow(*(None if r is None else r[i : i + SAMPLE_CHUNK] for r in rows), steps, guidance,
-                                      root_guidance, guidance_from, guidance_rescale)
+                                      root_guidance, guidance_from, guidance_rescale, guide)
                            for i in range(0, B, SAMPLE_CHUNK)])  # fmt: skip
             new = self.denormalize(x[:, c:]) + origin
             out[:, n : n + w - c] = ease_onto(out[:, :n], new, blend) if c and blend else new
