@@ -318,6 +318,14 @@ def test_distillation_trains_one_unguided_step_towards_the_teachers_guided_steps
     other_terms = student(_batch())  # the same random draws: _batch() seeds torch
     assert not torch.allclose(other_terms["distill_recon"], terms["distill_recon"])
     student.config.teacher_root_guidance = None
+    plain = student(_batch())["distill_recon"]  # the teacher loaded now: the same draws from here on
+    student.config.teacher_guide, student.config.teacher_guide_condition = str(tmp_path / "teacher"), "none"
+    student.teacher().guide_model(student.config.teacher_guide)  # loaded before the draws
+    guided_by_itself = student(_batch())["distill_recon"]  # unconditioned: classifier-free guidance
+    assert torch.allclose(guided_by_itself, plain, atol=1e-6)
+    student.config.teacher_guide_condition = "action"  # itself with the action: no guidance at all
+    assert not torch.allclose(student(_batch())["distill_recon"], plain, atol=1e-4)
+    student.config.teacher_guide = ""
     assert not any(k.startswith("_teacher") for k in student.state_dict())
     step = SupervisedStep(student, student, TrainConfig(lr=3e-3, steps=60))
     batch = _batch()

@@ -117,6 +117,8 @@ class FlowConfig:
     teacher_steps: int = 4
     teacher_guidance: float = 2.0
     teacher_root_guidance: float | None = None  # the teacher's guidance of the root's path; None: teacher_guidance
+    teacher_guide: str = ""  # the teacher's `guide` (a weaker flow model; "": its unconditional prediction)
+    teacher_guide_condition: Literal["action", "none"] = "action"  # the teacher's `guide_condition`
     own_tails: float = 0.0  # share of the known-prefix windows whose known frames are the student's own output
     own_tails_depth: int = 1  # the own tail is that of the d-th of d chained windows, d drawn from 1..this per batch
     # adversarial distillation (ADD, Sauer et al. 2023): the student's one step is also judged by a
@@ -383,6 +385,7 @@ class MotionFlow(MotionGenerator):
             raise MotionGenError("model.adv_weight is a term of distillation: it needs model.teacher")
         if cfg.subactions and not subactions:
             raise MotionGenError("model.subactions: this data has no sub-action labels (HumanAct12's have)")
+        _check_guide_condition(cfg.teacher_guide_condition, "model.teacher_guide_condition")
         if cfg.subactions and cfg.adv_weight:
             raise MotionGenError("model.adv_weight: the discriminator knows actions, not model.subactions")
         self.config, self.num_joints, self.num_classes = cfg, num_joints, num_classes
@@ -579,9 +582,10 @@ class MotionFlow(MotionGenerator):
         eps = torch.randn_like(x)
         with torch.no_grad():
             g, gr = cfg.teacher_guidance, cfg.teacher_root_guidance
-            uncond = teacher.action.weight[-1].expand(B, -1) if _guided(g, gr) else None
+            uncond, guide = teacher._guiding(action, None, None, _guided(g, gr), cfg.teacher_guide,
+                                             cfg.teacher_guide_condition)  # fmt: skip
             target = teacher._flow(eps, teacher.action(action), uncond, x, known_mask, frames,
-                                   cfg.teacher_steps, g, gr)  # fmt: skip
+                                   cfg.teacher_steps, g, gr, guide=guide)  # fmt: skip
         pred = self._flow(eps, self.action(action), None, x, known_mask, frames, 1, 1.0)  # the student's one step
         return pred, target, data_known
 
@@ -754,6 +758,19 @@ class MotionFlow(MotionGenerator):
             x = x + (pred - x) / (steps - i)  # dt / (1 - t) with dt = 1 / steps, t = i / steps
         return x
 
+    def _guiding(self, action, weights, sub, guided, guide, guide_condition):
+        """What guidance moves away from: (conditions (B, W), the network that reads them). None, None
+        unguided; this model's no-action row and None (classifier-free); or with `guide`, the weaker
+        model and its condition: the action (autoguidance) or none."""
+        if not guided:
+            return None, None
+        if not guide:
+            return self.action.weight[-1].expand(len(action), -1), None
+        net = self.guide_model(guide)
+        if guide_condition == "action":
+            return net._cond(action, weights, sub), net
+        return net.action.weight[-1].expand(len(action), -1), net
+
     def _root_path_shift(self, pc: torch.Tensor, pu: torch.Tensor) -> torch.Tensor:
         """(B, T, D) normalised: every joint moved by the root's difference between the two
         predictions, so that adding w times it guides the path by w more and leaves the pose about
@@ -781,11 +798,8 @@ class MotionFlow(MotionGenerator):
         eps = noise["eps"].to(dev) * temperature
         sub = noise.get("sub")
         cond = self._cond(action.to(dev), action_weights, None if sub is None else sub.to(dev))
-        uncond = self.action.weight[-1].expand(B, -1) if _guided(guidance, root_guidance) else None
-        guide = self.guide_model(guide) if guide and uncond is not None else None
-        if guide is not None:  # what the guide is told: the same condition (autoguidance), or none
-            uncond = (guide._cond(action.to(dev), action_weights, None if sub is None else sub.to(dev))
-                      if guide_condition == "action" else guide.action.weight[-1].expand(B, -1))  # fmt: skip
+        uncond, guide = self._guiding(action.to(dev), action_weights, None if sub is None else sub.to(dev),
+                                      _guided(guidance, root_guidance), guide, guide_condition)  # fmt: skip
         frames = None
         if ends == "data" and L <= self.window:
             frames = self._own_lengths(action.to(dev), noise["u"].to(dev), L)
