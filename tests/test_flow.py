@@ -5,6 +5,7 @@ fixed noise, and a tiny model that learns something."""
 import numpy as np
 import pytest
 import torch
+import torch.nn.functional as F
 
 from motiongen.errors import MotionGenError
 from motiongen.models.flow import FlowConfig, MotionFlow
@@ -227,6 +228,26 @@ def test_a_weaker_model_as_the_guide(tmp_path):
         m.sample(a, 20, seed=0, guidance=2.0, guide=saved(plain, "plain"))
     with pytest.raises(MotionGenError, match="guide_condition"):
         m.sample(a, 20, seed=0, guidance=2.0, guide=me, guide_condition="class")
+
+
+def test_the_fast_gelu_is_torchs_tanh_gelu_and_trains_as_it():
+    """TanhGELU outside autograd (in place, through the sigmoid) is torch's tanh GELU to float
+    rounding, leaves its input as it was, and under autograd is torch's own, gradient included."""
+    from motiongen.models.flow import TanhGELU
+
+    x = torch.linspace(-12, 12, 4001)
+    kept = x.clone()
+    with torch.inference_mode():
+        fast = TanhGELU()(x)
+    assert torch.equal(x, kept)
+    assert torch.allclose(fast, F.gelu(x, approximate="tanh"), atol=2e-6, rtol=0)
+    with torch.no_grad():
+        assert torch.allclose(TanhGELU()(x), fast, atol=0, rtol=0)
+    y = x.clone().requires_grad_()
+    TanhGELU()(y).sum().backward()
+    z = x.clone().requires_grad_()
+    F.gelu(z, approximate="tanh").sum().backward()
+    assert torch.equal(y.grad, z.grad)
 
 
 def test_blends_of_actions():

@@ -196,6 +196,20 @@ def draw_index(counts: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
     return (cdf < u[:, None]).sum(1).clamp(max=counts.shape[1] - 1)
 
 
+class TanhGELU(nn.Module):
+    """GELU with the tanh approximation (as trained). Outside autograd it is computed as
+    x * sigmoid(2 z), which is 0.5 x (1 + tanh z), in place: this machine's float32 tanh runs
+    at a sixth of its sigmoid's speed, and sampling's GELU took 6-11% of a call (docs/results.md)."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if torch.is_grad_enabled() and x.requires_grad:
+            return F.gelu(x, approximate="tanh")
+        c = math.sqrt(8 / math.pi)  # 2 sqrt(2 / pi)
+        z = x * x
+        z.mul_(0.044715 * c).add_(c).mul_(x)
+        return z.sigmoid_().mul_(x)
+
+
 class Block(nn.Module):
     """Pre-norm transformer block whose norms are shifted, scaled and gated by the condition (adaLN-zero)."""
 
@@ -206,9 +220,7 @@ class Block(nn.Module):
         self.qkv = nn.Linear(width, 3 * width)
         self.proj = nn.Linear(width, width)
         self.norm2 = nn.LayerNorm(width, elementwise_affine=False)
-        self.mlp = nn.Sequential(
-            nn.Linear(width, ffn * width), nn.GELU(approximate="tanh"), nn.Linear(ffn * width, width)
-        )
+        self.mlp = nn.Sequential(nn.Linear(width, ffn * width), TanhGELU(), nn.Linear(ffn * width, width))
         self.ada = nn.Linear(width, 6 * width)
         nn.init.zeros_(self.ada.weight)
         nn.init.zeros_(self.ada.bias)
@@ -219,9 +231,14 @@ class Block(nn.Module):
         q, k, v = (
             self.qkv(torch.addcmul(b1, self.norm1(h), 1 + s1)).view(B, N, 3, self.heads, -1).permute(2, 0, 3, 1, 4)
         )
-        a = F.scaled_dot_product_attention(q, k, v, attn_mask=mask)
-        h = h + g1 * self.proj(a.transpose(1, 2).reshape(B, N, W))
-        return h + g2 * self.mlp(torch.addcmul(b2, self.norm2(h), 1 + s2))
+        # attention written out: over 15 tokens, two batched matrix products and a softmax take a
+        # third of the time of torch's fused CPU kernel (docs/results.md, MotionFlow's speed)
+        s = (q * q.shape[-1] ** -0.5) @ k.transpose(-1, -2)
+        if mask is not None:
+            s = s.masked_fill(~mask, float("-inf"))
+        a = s.softmax(-1) @ v
+        h = torch.addcmul(h, g1, self.proj(a.transpose(1, 2).reshape(B, N, W)))
+        return torch.addcmul(h, g2, self.mlp(torch.addcmul(b2, self.norm2(h), 1 + s2)))
 
 
 def timestep_features(t: torch.Tensor, dim: int) -> torch.Tensor:
