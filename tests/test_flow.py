@@ -233,7 +233,7 @@ def test_a_weaker_model_as_the_guide(tmp_path):
 def test_the_fast_gelu_is_torchs_tanh_gelu_and_trains_as_it():
     """TanhGELU outside autograd (in place, through the sigmoid) is torch's tanh GELU to float
     rounding, leaves its input as it was, and under autograd is torch's own, gradient included."""
-    from motiongen.models.flow import TanhGELU
+    from motiongen.models.flow_net import TanhGELU
 
     x = torch.linspace(-12, 12, 4001)
     kept = x.clone()
@@ -406,7 +406,7 @@ def test_adversarial_distillation_steps_the_student_and_its_critic_apart(tmp_pat
 def test_overlapping_tokens_as_matrix_products_are_the_convolutions():
     """The sampler's matrix-product form of the overlapping embedding and output equals the
     strided convolutions whose weights it holds, values and gradients."""
-    from motiongen.models.flow import overlap_add, overlap_embed
+    from motiongen.models.flow_net import overlap_add, overlap_embed
 
     torch.manual_seed(0)
     P, C, W, D, N = 4, 9, 16, 6, 5
