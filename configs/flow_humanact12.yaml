@@ -26,7 +26,7 @@ model:
   steps: 4  # sampling default, chosen by run 1's rule (docs/experiments.md): 4 beat 2 and 1 under all three evaluators
   guidance: 2.0  # sampling default, chosen by run 3's rule (docs/experiments.md): w = 2 beat 1 under all three evaluators
   root_guidance: 1.0  # sampling default (MotionFlow item 19): the root's path unguided, the pose about it guided by 2
-  context: 20
+  context: 4  # sampling default (MotionFlow item 31): later windows know the last 4 frames (20 before; the student's since item 17)
 train:
   batch_size: 128
   lr: 5.0e-4
