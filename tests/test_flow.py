@@ -26,6 +26,16 @@ def _live(m):
     return m.eval()
 
 
+def _saved(m: MotionFlow, folder) -> str:
+    """m saved as a checkpoint folder (as training writes one), for a model that reads another by path."""
+    from motiongen.checkpoint import save_checkpoint
+
+    meta = {"run": {"model": vars(m.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
+            "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
+    save_checkpoint(folder, m, meta)
+    return str(folder)
+
+
 def _batch(B=4, T=16, own=(16, 9, 5, 16)):
     torch.manual_seed(1)
     motion = torch.randn(B, T, 24, 3) * 0.1
@@ -196,13 +206,9 @@ def test_a_weaker_model_as_the_guide(tmp_path):
     itself without an action is classifier-free guidance; with the action, it is no guidance at
     all (the two predictions agree); a weaker model moves the sample; a guide that normalises
     motion otherwise, or is of other conditions, is refused by name."""
-    from motiongen.checkpoint import save_checkpoint
 
     def saved(m, name):
-        meta = {"run": {"model": vars(m.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
-                "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
-        save_checkpoint(tmp_path / name, m, meta)
-        return str(tmp_path / name)
+        return _saved(m, tmp_path / name)
 
     m = _live(_model(shortcut=True))
     a = torch.tensor([0, 1, 2])
@@ -297,14 +303,11 @@ def test_export_half_halves_parameters_and_keeps_buffers(tmp_path):
     they were; the loaded model is float32 and samples what the original does to rounding."""
     from safetensors.torch import load_file
 
-    from motiongen.checkpoint import save_checkpoint
     from motiongen.models.registry import export_half, load_checkpoint
 
     m = _live(_model())
     m.length_counts.fill_(70000.0)  # beyond float16's range: must stay exact
-    meta = {"run": {"model": vars(m.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
-            "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
-    save_checkpoint(tmp_path / "full", m, meta)
+    _saved(m, tmp_path / "full")
     export_half(tmp_path / "full", tmp_path / "half")
     state = load_file(str(tmp_path / "half" / "model.safetensors"))
     assert state["embed.weight"].dtype == torch.float16 and state["length_counts"].dtype == torch.float32
@@ -319,15 +322,12 @@ def test_distillation_trains_one_unguided_step_towards_the_teachers_guided_steps
     """A student (`teacher` set) is trained on the frozen teacher's guided sample from the same
     noise: its loss falls over a few steps, the teacher is not in the student's weights, and a
     teacher that normalises otherwise is refused."""
-    from motiongen.checkpoint import save_checkpoint
     from motiongen.training.config import TrainConfig
     from motiongen.training.steps import SupervisedStep
 
     teacher = _live(_model(shortcut=True))
     teacher(_batch())  # statistics
-    meta = {"run": {"model": vars(teacher.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
-            "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
-    save_checkpoint(tmp_path / "teacher", teacher, meta)
+    _saved(teacher, tmp_path / "teacher")
     student = _model(shortcut=True, teacher=str(tmp_path / "teacher"), teacher_steps=2, teacher_guidance=2.0)
     other = _batch()
     with pytest.raises(MotionGenError, match="init_from"):
@@ -362,15 +362,12 @@ def test_adversarial_distillation_steps_the_student_and_its_critic_apart(tmp_pat
     critic learns to score real windows above the student's; the student's loss has the
     distillation terms and the adversarial one; the critic ignores padding; and the option
     without a teacher is refused."""
-    from motiongen.checkpoint import save_checkpoint
     from motiongen.training.config import TrainConfig
     from motiongen.training.steps import AdversarialStep
 
     teacher = _live(_model(shortcut=True))
     teacher(_batch())
-    meta = {"run": {"model": vars(teacher.config)}, "data": {"num_joints": 24, "num_classes": 3, "length": 16,
-            "skeleton": get_skeleton("smpl24").to_dict()}}  # fmt: skip
-    save_checkpoint(tmp_path / "teacher", teacher, meta)
+    _saved(teacher, tmp_path / "teacher")
     student = _model(shortcut=True, teacher=str(tmp_path / "teacher"), teacher_steps=2, adv_weight=0.5)
     assert student.train_step == "adversarial" and _model().train_step == "supervised"
     fresh_critic = {k: v.clone() for k, v in student.critic.state_dict().items()}

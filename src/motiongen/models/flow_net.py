@@ -16,12 +16,13 @@ class TanhGELU(nn.Module):
     x * sigmoid(2 z), which is 0.5 x (1 + tanh z), in place: this machine's float32 tanh runs
     at a sixth of its sigmoid's speed, and sampling's GELU took 6-11% of a call (docs/results.md)."""
 
+    C = math.sqrt(8 / math.pi)  # 2 sqrt(2 / pi)
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if torch.is_grad_enabled() and x.requires_grad:
             return F.gelu(x, approximate="tanh")
-        c = math.sqrt(8 / math.pi)  # 2 sqrt(2 / pi)
         z = x * x
-        z.mul_(0.044715 * c).add_(c).mul_(x)
+        z.mul_(0.044715 * self.C).add_(self.C).mul_(x)
         return z.sigmoid_().mul_(x)
 
 
